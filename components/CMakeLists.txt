@@ -1,0 +1,2 @@
+# One folder per stage family; each is an algorithm library plus a thin component wrapper.
+add_subdirectory(common)

@@ -1,0 +1,7 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+add_subdirectory(unit)
+add_subdirectory(interop)
+if(CORNFUSION_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

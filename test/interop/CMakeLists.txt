@@ -1,0 +1,1 @@
+# Interop tests against independent implementations (Cyclone DDS, npm decoders).
