@@ -4,6 +4,7 @@ project(cornfusion VERSION 0.1.0 LANGUAGES C CXX)
 # ---- options -------------------------------------------------------------------------------------
 option(CORNFUSION_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(CORNFUSION_BUILD_TESTS "Build the test suite" ON)
+option(CORNFUSION_BUILD_INTEROP "Build the interop tests (Cyclone DDS, Node.js decoders)" ON)
 option(CORNFUSION_BUILD_BENCHMARKS "Build the benchmarks under test/bench" ON)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)

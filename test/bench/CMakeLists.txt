@@ -1,2 +1,22 @@
-# Benchmarks (not tests): build with 'make bench'.
+# Benchmarks (not tests): `make bench` builds them; each prints the machine and compares against
+# its baseline in the same run. Figures go into docs/performance.md.
+find_package(benchmark REQUIRED)
 add_custom_target(benchmarks)
+
+# Does fastddsgen's -typeobject cost anything per message construction? The same benchmark is
+# built against types generated without (cornfusion_msgs) and with -typeobject, and
+# run_typeobject_bench.sh runs both and prints the ratio.
+cornfusion_generate_idl(OUT_DIR ${CMAKE_BINARY_DIR}/gen_typeobject OUT_VAR typeobject_sources
+                        EXTRA_FLAGS -typeobject PACKAGES builtin_interfaces std_msgs geometry_msgs sensor_msgs)
+add_library(bench_msgs_typeobject STATIC ${typeobject_sources})
+target_include_directories(bench_msgs_typeobject SYSTEM PUBLIC ${CMAKE_BINARY_DIR}/gen_typeobject)
+target_link_libraries(bench_msgs_typeobject PUBLIC fastrtps fastcdr)
+target_compile_options(bench_msgs_typeobject PRIVATE -w)
+
+add_executable(bench_msg_construct EXCLUDE_FROM_ALL bench_msg_construct.cpp)
+target_link_libraries(bench_msg_construct PRIVATE cornfusion_msgs benchmark::benchmark cornfusion_warnings)
+add_executable(bench_msg_construct_typeobject EXCLUDE_FROM_ALL bench_msg_construct.cpp)
+target_link_libraries(bench_msg_construct_typeobject PRIVATE bench_msgs_typeobject benchmark::benchmark cornfusion_warnings)
+target_compile_definitions(bench_msg_construct_typeobject PRIVATE CORNFUSION_BENCH_VARIANT="typeobject")
+set_target_properties(bench_msgs_typeobject PROPERTIES EXCLUDE_FROM_ALL ON)
+add_dependencies(benchmarks bench_msg_construct bench_msg_construct_typeobject)
