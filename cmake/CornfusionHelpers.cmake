@@ -14,11 +14,16 @@ if(CORNFUSION_SANITIZE)
   link_libraries(cornfusion_sanitize)
 endif()
 
-# cornfusion_library(NAME SOURCES ... [DEPS ...] [PRIVATE_DEPS ...])
-#   A plain library of ours: include/ is public, warnings as errors.
+# cornfusion_library(NAME [SHARED] SOURCES ... [DEPS ...] [PRIVATE_DEPS ...])
+#   A plain library of ours: include/ is public, warnings as errors. SHARED for libraries that hold
+#   process-wide state or are used by several component modules (one copy per process).
 function(cornfusion_library name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
-  add_library(${name} ${ARG_SOURCES})
+  cmake_parse_arguments(ARG "SHARED" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  if(ARG_SHARED)
+    add_library(${name} SHARED ${ARG_SOURCES})
+  else()
+    add_library(${name} ${ARG_SOURCES})
+  endif()
   target_include_directories(${name} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
   target_link_libraries(${name} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS} cornfusion_warnings)
 endfunction()

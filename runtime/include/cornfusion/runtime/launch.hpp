@@ -1,0 +1,63 @@
+// Launch files: the graph as YAML (processes -> components), validated before anything starts.
+// The schema, with examples, is docs/launch-files.md.
+#pragma once
+
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "cornfusion/runtime/component.hpp"
+#include "cornfusion/runtime/container.hpp"
+
+namespace cornfusion::runtime {
+
+class ComponentRegistry;
+
+/// A launch file error, always naming the place: "file:line:column: message".
+class LaunchError : public std::runtime_error {
+ public:
+  LaunchError(const std::string& file, int line, int column, const std::string& message);
+  const std::string& file() const noexcept { return file_; }
+  int line() const noexcept { return line_; }
+  int column() const noexcept { return column_; }
+
+ private:
+  std::string file_;
+  int line_;
+  int column_;
+};
+
+struct LaunchComponent {
+  std::string class_name;
+  ComponentOptions options;
+  std::string file;  ///< where it was declared, for messages
+  int line = 0;
+};
+
+struct LaunchProcess {
+  std::string name;
+  ContainerOptions container;       ///< process_name = name; dds from the file's `dds:` section
+  std::vector<LaunchComponent> components;
+  bool respawn = false;
+  double respawn_delay_s = 1.0;     ///< first back-off; doubles per quick failure, at most 30 s
+  int max_respawns = 10;            ///< then the launcher gives up on it (and fails)
+};
+
+struct LaunchDescription {
+  std::string file;                              ///< the top-level file
+  std::map<std::string, std::string> arguments;  ///< resolved values of every declared argument
+  std::vector<LaunchProcess> processes;
+  bool strict_graph = false;                     ///< graph check problems are errors, not warnings
+};
+
+/// Loads and validates a launch file: YAML syntax, unknown keys, arguments and `name:=value`
+/// overrides, `$(arg x)` / `$(env X)` / `$(env X default)` substitution, includes, unknown
+/// component classes (the error lists those available), unknown or wrongly typed parameters
+/// (the error lists the declared ones), parameter files under config/.
+/// @param overrides  "name:=value" strings from the command line.
+/// @throws LaunchError with file:line:column for every problem found (the first one).
+LaunchDescription load_launch_file(const std::string& path, const std::vector<std::string>& overrides,
+                                   const ComponentRegistry& registry);
+
+}  // namespace cornfusion::runtime
