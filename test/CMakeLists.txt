@@ -1,6 +1,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 add_subdirectory(unit)
+add_subdirectory(runtime)
 if(CORNFUSION_BUILD_INTEROP)
   add_subdirectory(interop)
 endif()

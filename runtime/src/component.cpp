@@ -19,6 +19,10 @@ namespace detail {
 void publish(PublisherEndpoint& endpoint, std::shared_ptr<const void> msg) {
   endpoint.graph->publish(endpoint, std::move(msg));
 }
+
+std::size_t subscription_count(const PublisherEndpoint& endpoint) {
+  return endpoint.topic->subscribers()->size() + (endpoint.topic->writer ? endpoint.topic->writer->remote_readers() : 0);
+}
 }  // namespace detail
 
 ComponentContext::ComponentContext(ComponentOptions options, detail::Graph& graph)

@@ -18,17 +18,17 @@ Where where(const std::string& file, const YAML::Mark& mark) {
 
 void fail(const Where& at, const std::string& message) { throw LaunchError(at.file, at.line, at.column, message); }
 
+Where position_of(const YAML::Node& node, const Where& fallback) {
+  if (!node.IsDefined()) return fallback;
+  const Where w = where(fallback.file, node.Mark());
+  return w.line > 0 ? w : fallback;
+}
+
 namespace {
 
 bool is_string_tagged(const YAML::Node& n) {
   const std::string& tag = n.Tag();
   return tag == "!" || tag == "tag:yaml.org,2002:str";
-}
-
-Where position_of(const YAML::Node& node, const Where& fallback) {
-  if (!node.IsDefined()) return fallback;
-  const Where w = where(fallback.file, node.Mark());
-  return w.line > 0 ? w : fallback;
 }
 
 Value read_node(const YAML::Node& node, const Where& fallback, const Substituter* subst, bool own_positions);

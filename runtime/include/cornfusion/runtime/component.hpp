@@ -41,6 +41,8 @@ struct ComponentState;
 /// Type-erased publish: the graph delivers `msg` to local subscribers and, when remote readers
 /// exist, to DDS. Implemented in the runtime library.
 void publish(PublisherEndpoint& endpoint, std::shared_ptr<const void> msg);
+/// Local subscriptions plus matched remote DDS readers of the endpoint's topic.
+std::size_t subscription_count(const PublisherEndpoint& endpoint);
 }  // namespace detail
 
 /// What to do when a callback of the component throws.
@@ -83,6 +85,8 @@ class Publisher {
   void publish(std::shared_ptr<const T> msg) const { detail::publish(*endpoint_, std::move(msg)); }
   void publish(T&& msg) const { publish(std::make_shared<const T>(std::move(msg))); }
   bool valid() const noexcept { return endpoint_ != nullptr; }
+  /// Subscribers that would receive a message now: local subscriptions + matched remote readers.
+  std::size_t subscription_count() const { return detail::subscription_count(*endpoint_); }
   const std::string& topic() const noexcept { return *topic_; }
 
  private:

@@ -14,25 +14,30 @@ namespace cornfusion::runtime {
 
 class ComponentRegistry;
 
-/// A launch file error, always naming the place: "file:line:column: message".
+/// A launch file error, always naming the place: what() is "file:line:column: message".
+/// Line and column are 1-based; 0 where unknown (what() then leaves them out).
 class LaunchError : public std::runtime_error {
  public:
   LaunchError(const std::string& file, int line, int column, const std::string& message);
   const std::string& file() const noexcept { return file_; }
   int line() const noexcept { return line_; }
   int column() const noexcept { return column_; }
+  /// what() without the place.
+  const std::string& message() const noexcept { return message_; }
 
  private:
   std::string file_;
   int line_;
   int column_;
+  std::string message_;
 };
 
 struct LaunchComponent {
   std::string class_name;
   ComponentOptions options;
   std::string file;  ///< where it was declared, for messages
-  int line = 0;
+  int line = 0;      ///< 1-based
+  int column = 0;    ///< 1-based
 };
 
 struct LaunchProcess {

@@ -1,0 +1,2 @@
+rate_hz: 5
+seed: many

@@ -1,0 +1,1 @@
+# Error: nothing but a comment.

@@ -1,0 +1,5 @@
+# Error: a component without 'class'.
+processes:
+  - name: p
+    components:
+      - name: sink

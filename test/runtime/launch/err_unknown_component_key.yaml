@@ -1,0 +1,7 @@
+# Error: unknown component key 'remaps' (the key is 'remap').
+processes:
+  - name: p
+    components:
+      - class: cornfusion_test::ToySink
+        name: sink
+        remaps: {in: /other}

@@ -1,0 +1,3 @@
+# Error: unknown top-level key 'proceses'.
+proceses:
+  - name: p
