@@ -71,11 +71,11 @@ Component& Container::add(const std::string& class_name, ComponentOptions option
       throw std::invalid_argument("parameter '" + name + "' of '" + c->name + "': " + why);
     }
   }
-  return add_instance(c->create, std::move(options));
+  return add_factory(c->create, std::move(options));
 }
 
-Component& Container::add_instance(const std::function<std::unique_ptr<Component>(const ComponentContext&)>& make,
-                                   ComponentOptions options) {
+Component& Container::add_factory(const std::function<std::unique_ptr<Component>(const ComponentContext&)>& make,
+                                  ComponentOptions options) {
   for (const auto& existing : impl_->components) {
     const std::string ns = options.ns.empty() ? "/" : options.ns;
     if (existing->options().name == options.name && (existing->options().ns.empty() ? "/" : existing->options().ns) == ns) {

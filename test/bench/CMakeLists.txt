@@ -20,3 +20,12 @@ target_link_libraries(bench_msg_construct_typeobject PRIVATE bench_msgs_typeobje
 target_compile_definitions(bench_msg_construct_typeobject PRIVATE CORNFUSION_BENCH_VARIANT="typeobject")
 set_target_properties(bench_msgs_typeobject PROPERTIES EXCLUDE_FROM_ALL ON)
 add_dependencies(benchmarks bench_msg_construct bench_msg_construct_typeobject)
+
+# Transport: ours in-process, ours inter-process, raw Fast DDS, side by side (docs/performance.md).
+add_executable(bench_transport_peer EXCLUDE_FROM_ALL bench_transport_peer.cpp)
+target_link_libraries(bench_transport_peer PRIVATE cornfusion_runtime fastrtps cornfusion_warnings)
+add_executable(bench_transport EXCLUDE_FROM_ALL bench_transport.cpp)
+target_link_libraries(bench_transport PRIVATE cornfusion_runtime fastrtps cornfusion_warnings)
+target_compile_definitions(bench_transport PRIVATE BENCH_TRANSPORT_PEER="$<TARGET_FILE:bench_transport_peer>")
+add_dependencies(bench_transport bench_transport_peer)
+add_dependencies(benchmarks bench_transport)

@@ -72,9 +72,14 @@ class Container {
   /// Creates a component of class C directly (tests, programs that link components).
   template <typename C>
   C& add(ComponentOptions options) {
-    return static_cast<C&>(add_instance([&](const ComponentContext& ctx) { return std::make_unique<C>(ctx); },
-                                        std::move(options)));
+    return static_cast<C&>(add_factory([](const ComponentContext& ctx) { return std::make_unique<C>(ctx); },
+                                       std::move(options)));
   }
+
+  /// Creates a component with a factory (for components that need constructor arguments
+  /// beyond the context, e.g. in tests and benchmarks).
+  Component& add_factory(const std::function<std::unique_ptr<Component>(const ComponentContext&)>& make,
+                         ComponentOptions options);
 
   const std::vector<std::unique_ptr<Component>>& components() const noexcept;
 
@@ -104,8 +109,6 @@ class Container {
   const ContainerOptions& options() const noexcept;
 
  private:
-  Component& add_instance(const std::function<std::unique_ptr<Component>(const ComponentContext&)>& make,
-                          ComponentOptions options);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
