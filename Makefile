@@ -6,6 +6,7 @@ BUILD_TYPE ?= RelWithDebInfo
 JOBS       ?= $(shell nproc)
 CMAKE_ARGS ?=
 ARGS       ?=
+DURATION   ?= 10
 
 .PHONY: all setup configure build run test bench clean
 all: build
@@ -20,7 +21,7 @@ build: configure
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
 
 run: build
-	@$(BUILD_DIR)/bin/corn launch launch_yaml/demo.yaml $(ARGS)
+	@$(BUILD_DIR)/bin/corn launch launch_yaml/demo.yaml --duration $(DURATION) $(ARGS)
 
 test: build
 	@cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)

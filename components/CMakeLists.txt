@@ -1,2 +1,3 @@
 # One folder per stage family; each is an algorithm library plus a thin component wrapper.
 add_subdirectory(common)
+add_subdirectory(demo)

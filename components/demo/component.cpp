@@ -1,0 +1,115 @@
+// Demo components: RowScanSource publishes an analytic 16-ring scan of a corn row on
+// /lidar/points while "driving" along it; ScanPrinter prints one readable line per frame.
+#include <cmath>
+#include <cstdio>
+
+#include "cornfusion/common/point_cloud2.hpp"
+#include "cornfusion/common/time.hpp"
+#include "cornfusion/demo/row_scan.hpp"
+#include "cornfusion/runtime/registry.hpp"
+#include "sensor_msgs/msg/PointCloud2.h"
+
+namespace cornfusion::demo {
+
+struct RowScanSourceParams {
+  double rate_hz = 10.0;
+  double speed_mps = 0.1;
+  double row_spacing_m = 0.6;
+  double plant_spacing_m = 0.4;
+  int points_per_ring = 900;
+  std::string frame_id = "lidar_link";
+  static void describe(runtime::ParamBinder<RowScanSourceParams>& p) {
+    p.field("rate_hz", &RowScanSourceParams::rate_hz, "scans per second [Hz]").range(0.1, 100.0);
+    p.field("speed_mps", &RowScanSourceParams::speed_mps, "robot speed along the row [m/s]").range(0.0, 3.0);
+    p.field("row_spacing_m", &RowScanSourceParams::row_spacing_m, "distance between the rows [m]").range(0.2, 2.0);
+    p.field("plant_spacing_m", &RowScanSourceParams::plant_spacing_m, "distance between plants [m]").range(0.05, 2.0);
+    p.field("points_per_ring", &RowScanSourceParams::points_per_ring, "points per ring and revolution").range(8, 4000);
+    p.field("frame_id", &RowScanSourceParams::frame_id, "frame of the published cloud");
+  }
+};
+
+class RowScanSource : public runtime::Component {
+ public:
+  using Params = RowScanSourceParams;
+  explicit RowScanSource(const runtime::ComponentContext& ctx) : Component(ctx), p_(params<Params>()) {
+    scan_.row_spacing_m = p_.row_spacing_m;
+    scan_.plant_spacing_m = p_.plant_spacing_m;
+    scan_.points_per_ring = p_.points_per_ring;
+    pub_ = publisher<sensor_msgs::msg::PointCloud2>("/lidar/points", runtime::Qos::sensor_data());
+    create_timer(1.0 / p_.rate_hz, [this] { tick(); });
+  }
+
+ private:
+  void tick() {
+    const double x = p_.speed_mps * frame_ / p_.rate_hz;
+    const auto points = scan_row(scan_, x);
+    namespace pf = sensor_msgs::msg::PointField_Constants;
+    std_msgs::msg::Header h;
+    h.stamp(common::from_nanoseconds(now()));
+    h.frame_id(p_.frame_id);
+    auto msg = std::make_shared<sensor_msgs::msg::PointCloud2>(common::make_point_cloud2(
+        h, {{"x", pf::FLOAT32}, {"y", pf::FLOAT32}, {"z", pf::FLOAT32}, {"intensity", pf::FLOAT32},
+            {"ring", pf::UINT16}, {"time", pf::FLOAT32}},
+        points.size()));
+    common::PointCloud2Writer w(*msg);
+    const auto& fi = w.field("intensity");
+    const auto& fr = w.field("ring");
+    const auto& ft = w.field("time");
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      w.set_xyz(i, points[i].p_lidar_m);
+      w.set(fi, i, points[i].intensity);
+      w.set(fr, i, points[i].ring);
+      w.set(ft, i, 0.0);
+    }
+    pub_.publish(std::move(msg));
+    ++frame_;
+    count("frames_out");
+  }
+
+  Params p_;
+  RowScanParams scan_;
+  runtime::Publisher<sensor_msgs::msg::PointCloud2> pub_;
+  int64_t frame_ = 0;
+};
+
+class ScanPrinter : public runtime::Component {
+ public:
+  explicit ScanPrinter(const runtime::ComponentContext& ctx) : Component(ctx) {
+    subscribe<sensor_msgs::msg::PointCloud2>(
+        "/lidar/points", runtime::Qos::sensor_data(), [this](std::shared_ptr<const sensor_msgs::msg::PointCloud2> m) {
+          count("frames_in");
+          try {
+            const common::PointCloud2View view(*m);
+            const auto xyz = common::read_xyz(*m);
+            std::vector<uint16_t> rings;
+            if (const auto* ring = view.find("ring")) {
+              for (std::size_t i = 0; i < view.size(); ++i) rings.push_back(static_cast<uint16_t>(view.value(*ring, i)));
+            }
+            const ScanSummary s = summarize_scan(xyz.points, rings, 0.42);
+            std::size_t used_rings = 0;
+            for (auto n : s.per_ring) used_rings += n > 0;
+            ++frames_;
+            std::printf("frame %4lld  t=%.2fs  points %6zu  rings %2zu  stalk points %5zu  nearest stalk ahead: left %.2f m, right %.2f m\n",
+                        static_cast<long long>(frames_), common::to_seconds(m->header().stamp()) - first_stamp(*m), s.points,
+                        used_rings, s.stalk_points, s.nearest_left_m, s.nearest_right_m);
+            std::fflush(stdout);
+          } catch (const common::MessageError& e) {
+            count(std::string("malformed_") + common::to_string(e.code()));
+            logger().warn(std::string("dropped a malformed cloud: ") + e.what());
+          }
+        });
+  }
+
+ private:
+  double first_stamp(const sensor_msgs::msg::PointCloud2& m) {
+    if (first_ < 0) first_ = common::to_seconds(m.header().stamp());
+    return first_;
+  }
+  int64_t frames_ = 0;
+  double first_ = -1.0;
+};
+
+}  // namespace cornfusion::demo
+
+CORNFUSION_REGISTER_COMPONENT(cornfusion::demo::RowScanSource)
+CORNFUSION_REGISTER_COMPONENT(cornfusion::demo::ScanPrinter)
