@@ -90,8 +90,17 @@ struct Supplied {
   Where at;
 };
 
+/// `p` made absolute (from the working directory) and lexically normal; `p` itself if that fails.
+fs::path absolute_path(const std::string& p) {
+  std::error_code ec;
+  const fs::path a = fs::absolute(p, ec);
+  return (ec ? fs::path(p) : a).lexically_normal();
+}
+
 /// The one YAML document of `shown`. @throws LaunchError: unreadable, syntax error, empty, several documents.
 YAML::Node read_yaml_file(const std::string& shown, const std::string& kind) {
+  std::error_code ec;
+  if (!fs::is_regular_file(shown, ec)) throw LaunchError(shown, 0, 0, "cannot read " + kind + ": no such file");
   std::ifstream in(shown);
   if (!in) throw LaunchError(shown, 0, 0, "cannot read " + kind);
   std::stringstream text;
@@ -187,7 +196,7 @@ class Loader {
   ParsedFile parse(const std::string& shown) {
     ParsedFile f;
     f.path = shown;
-    f.absolute = fs::absolute(shown).lexically_normal();
+    f.absolute = absolute_path(shown);
     std::error_code ec;
     f.canonical = fs::weakly_canonical(f.absolute, ec);
     if (ec) f.canonical = f.absolute;
@@ -321,7 +330,7 @@ class Loader {
                                   : (fs::path(ctx.file.path).parent_path() / rel).lexically_normal().string();
     std::error_code ec;
     if (!fs::is_regular_file(shown, ec)) fail(fv.at, "included file '" + shown + "' does not exist");
-    fs::path canonical = fs::weakly_canonical(fs::absolute(shown), ec);
+    const fs::path canonical = fs::weakly_canonical(absolute_path(shown), ec);
     for (std::size_t i = 0; i < stack_.size(); ++i) {
       if (stack_[i].first != canonical) continue;
       std::string chain;
@@ -489,6 +498,7 @@ class Loader {
       fail(cls_v->at, "unknown component class '" + c.class_name + "'" + did_you_mean(c.class_name, class_names()) +
                           " (" + available_classes() + ")");
     }
+    c.class_name = cls->name;  // as registered ("::a::B" finds "a::B")
 
     ComponentOptions& o = c.options;
     const std::optional<Value> name_v = value("name");
@@ -616,7 +626,7 @@ class Loader {
                                                            ", the first directory above " + ctx.file.path +
                                                            " that holds config/)"));
     }
-    const std::string key = fs::absolute(shown).lexically_normal().string();
+    const std::string key = absolute_path(shown).string();
     auto it = parameter_files_.find(key);
     if (it == parameter_files_.end()) {
       it = parameter_files_.emplace(key, read_yaml_file(shown, "parameter file")).first;

@@ -7,22 +7,20 @@ namespace cornfusion::runtime::launch_detail {
 
 namespace {
 
-// Schema text without the trailing newline, each line after the first indented by `indent`.
-std::string indented(const ParameterSchema& schema, const std::string& indent) {
+// ParameterSchema::to_text() without its trailing newline.
+std::string schema_text(const ParameterSchema& schema) {
   std::string text = schema.to_text();
   while (!text.empty() && text.back() == '\n') text.pop_back();
-  std::string out;
-  for (const char c : text) {
-    out += c;
-    if (c == '\n') out += indent;
-  }
-  return out;
+  return text;
 }
 
+// The declaration line of one parameter, as `corn component list --params` shows it.
 std::string declaration(const ParamDescriptor& d) {
   ParameterSchema one;
   one.add(d);
-  return indented(one, "  ");
+  std::string text = schema_text(one);
+  text.erase(0, text.find_first_not_of(' '));
+  return text;
 }
 
 ParamType element_type(ParamType list) {
@@ -84,7 +82,7 @@ ParamValue to_param_value(const Value& v, const ParamDescriptor& d, const std::s
     std::vector<std::string> strings;
     for (std::size_t i = 0; i < v.items.size(); ++i) {
       const auto x = scalar_value(v.items[i], element_type(d.type));
-      if (!x) wrong_type(v.items[i], d, class_name, " element " + std::to_string(i));
+      if (!x) wrong_type(v.items[i], d, class_name, ", element " + std::to_string(i));
       if (const auto* p = std::get_if<int64_t>(&*x)) ints.push_back(*p);
       if (const auto* p = std::get_if<double>(&*x)) doubles.push_back(*p);
       if (const auto* p = std::get_if<std::string>(&*x)) strings.push_back(*p);
@@ -106,9 +104,8 @@ void read_parameters(const YAML::Node& node, const Where& at, const std::string&
     if (d == nullptr) {
       std::vector<std::string> names;
       for (const ParamDescriptor& p : cls.parameters.params()) names.push_back(p.name);
-      const std::string declared = indented(cls.parameters, "  ");
       fail(e.key_at, "unknown parameter '" + e.key + "' for " + cls.name + did_you_mean(e.key, names) +
-                         "; declared parameters:" + (declared.empty() ? std::string(" none") : "\n  " + declared));
+                         "; declared parameters:\n" + schema_text(cls.parameters));
     }
     values[e.key] = to_param_value(read_value(e.value, e.value_at, subst), *d, cls.name);
   }

@@ -17,7 +17,7 @@ struct Where {
 /// The place of a yaml-cpp mark (0-based) in `file`; unknown if the mark is (yaml-cpp's null mark).
 Where where(const std::string& file, const YAML::Mark& mark);
 
-/// Where `node` starts in `fallback.file`, or `fallback` if the node has no position.
+/// Where `node` starts in `fallback.file`; `fallback` for a null node or one without a position.
 Where position_of(const YAML::Node& node, const Where& fallback);
 
 /// @throws LaunchError(at.file, at.line, at.column, message), always.

@@ -19,7 +19,8 @@ Where where(const std::string& file, const YAML::Mark& mark) {
 void fail(const Where& at, const std::string& message) { throw LaunchError(at.file, at.line, at.column, message); }
 
 Where position_of(const YAML::Node& node, const Where& fallback) {
-  if (!node.IsDefined()) return fallback;
+  // An empty value (`key:`) is marked where the next token starts: report its key instead.
+  if (!node.IsDefined() || node.IsNull()) return fallback;
   const Where w = where(fallback.file, node.Mark());
   return w.line > 0 ? w : fallback;
 }
@@ -103,19 +104,18 @@ std::string format_number(double x) {
   return out.str();
 }
 
+// Edits (insert, delete, replace, swap two neighbours) that turn a into b.
 std::size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
+  for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
+  for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
   for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
     for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = up;
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
     }
   }
-  return row[b.size()];
+  return d[a.size()][b.size()];
 }
 
 }  // namespace
@@ -292,14 +292,14 @@ std::string did_you_mean(const std::string& name, const std::vector<std::string>
   std::size_t best_distance = std::numeric_limits<std::size_t>::max();
   for (const std::string& c : candidates) {
     const std::size_t d = edit_distance(name, c);
-    if (d < best_distance) {
+    const bool prefix = std::min(name.size(), c.size()) >= 3 && (c.rfind(name, 0) == 0 || name.rfind(c, 0) == 0);
+    const bool near = d <= std::max<std::size_t>(1, name.size() / 3) || prefix;
+    if (d > 0 && near && d < best_distance) {
       best_distance = d;
       best = &c;
     }
   }
-  const std::size_t near = std::max<std::size_t>(1, name.size() / 3);
-  if (best == nullptr || best_distance == 0 || best_distance > near) return "";
-  return " (did you mean '" + *best + "'?)";
+  return best == nullptr ? "" : " (did you mean '" + *best + "'?)";
 }
 
 }  // namespace cornfusion::runtime::launch_detail

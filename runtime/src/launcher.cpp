@@ -45,7 +45,7 @@ void write_all(int fd, const std::string& data) {
 
 std::string format_seconds(double s) {
   char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.1f s", s);
+  std::snprintf(buf, sizeof(buf), "%.3g s", s);
   return buf;
 }
 

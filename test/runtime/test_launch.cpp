@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <ostream>
 #include <string>
 #include <variant>
 #include <vector>
@@ -198,13 +199,27 @@ TEST(LaunchFile, OverrideReplacesArgumentDefault) {
 }
 
 TEST(LaunchFile, SubstitutedTextIsReadByTheDeclaredType) {
-  const auto& o = load("minimal.yaml").processes.at(0).components.at(0).options;
+  const LaunchDescription d = load("minimal.yaml");
+  const auto& o = d.processes.at(0).components.at(0).options;
   EXPECT_EQ(*param(o, "rings"), ParamValue(std::vector<int64_t>{4, 5}));  // "[4, 5]" -> int list
   EXPECT_EQ(*param(o, "label"), ParamValue(std::string("007")));         // a string stays as written
 }
 
 TEST(LaunchFile, RelativeNamespaceIsMadeAbsolute) {
   EXPECT_EQ(load("minimal.yaml").processes.at(0).components.at(0).options.ns, "/robot2");
+}
+
+TEST(LaunchFile, IncludedDdsAppliesWhenTheTopFileHasNone) {
+  const LaunchDescription d = load("include_dds.yaml");
+  ASSERT_EQ(d.processes.size(), 2u);
+  EXPECT_EQ(d.processes[0].name, "main");
+  EXPECT_EQ(d.processes[1].name, "sinks");
+  for (const auto& p : d.processes) EXPECT_EQ(p.container.dds.domain_id, 7u) << p.name;
+  EXPECT_EQ(d.processes[1].components.at(0).options.ns, "/sinks");  // "$(arg sink_ns)/sinks" with sink_ns "/"
+}
+
+TEST(LaunchFile, ClassNameIsStoredAsRegistered) {
+  EXPECT_EQ(load("include_dds.yaml").processes.at(0).components.at(0).class_name, "cornfusion_test::ToySink");
 }
 
 TEST(LaunchErrorFormat, WhatNamesFileLineColumn) {
@@ -236,6 +251,9 @@ struct ErrorCase {
   int column;
   std::vector<std::string> says;
 };
+
+// gtest shows a case by its name (not its bytes).
+void PrintTo(const ErrorCase& c, std::ostream* os) { *os << c.name; }
 
 class LaunchErrorTest : public ::testing::TestWithParam<ErrorCase> {};
 
@@ -289,8 +307,10 @@ const std::vector<ErrorCase> kErrorCases = {
      {"$(arg sed)", "unknown argument 'sed'", "declared: seed"}},
     {"UnsetEnvironmentVariable", "err_env_unset.yaml", {}, "err_env_unset.yaml", 7, 20,
      {"environment variable 'CORNFUSION_TEST_SURELY_UNSET_VAR' is not set"}},
-    {"YamlSyntax", "err_syntax.yaml", {}, "err_syntax.yaml", 7, 0, {"YAML syntax error"}},
+    {"YamlSyntax", "err_syntax.yaml", {}, "err_syntax.yaml", 7, 36, {"YAML syntax error"}},
     {"EmptyFile", "err_empty.yaml", {}, "err_empty.yaml", 1, 1, {"empty launch file"}},
+    {"EmptyValueAtItsKey", "err_empty_value.yaml", {}, "err_empty_value.yaml", 4, 5,
+     {"threads: expected an int, got no value"}},
     {"DuplicateComponentName", "err_duplicate_component.yaml", {}, "err_duplicate_component.yaml", 10, 15,
      {"duplicate component name '/sink'", "first declared at " + kDir + "err_duplicate_component.yaml:6:15"}},
     {"DuplicateProcessName", "err_duplicate_process.yaml", {}, "err_duplicate_process.yaml", 6, 11,
@@ -319,6 +339,6 @@ const std::vector<ErrorCase> kErrorCases = {
 };
 
 INSTANTIATE_TEST_SUITE_P(Errors, LaunchErrorTest, ::testing::ValuesIn(kErrorCases),
-                         [](const ::testing::TestParamInfo<ErrorCase>& info) { return info.param.name; });
+                         [](const ::testing::TestParamInfo<ErrorCase>& param_info) { return param_info.param.name; });
 
 }  // namespace
