@@ -1,3 +1,4 @@
 # One folder per stage family; each is an algorithm library plus a thin component wrapper.
 add_subdirectory(common)
 add_subdirectory(demo)
+add_subdirectory(sim)

@@ -272,6 +272,10 @@ DdsParticipant::DdsParticipant(const DdsOptions& options, const std::string& pro
     transport.user_transports.push_back(shm);
   }
   auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+  // Unicast discovery sends announcements to the well-known ports of participant ids
+  // 0..maxInitialPeersRange-1 on each peer; Fast DDS's default of 4 loses the fifth process of a
+  // domain on one host (e.g. a 4-process graph plus `corn topic list`).
+  udp->maxInitialPeersRange = 32;
   auto& builtin = pqos.wire_protocol().builtin;
   switch (options.discovery) {
     case DdsOptions::Discovery::kLocalhost:

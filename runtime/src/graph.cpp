@@ -15,6 +15,11 @@ double wall_ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
+/// The DDS-relevant part of a subscription's QoS: subscriptions with the same key share a reader.
+int qos_key(const Qos& q) {
+  return (q.reliability == Qos::Reliability::kReliable ? 1 : 0) + (q.durability == Qos::Durability::kTransientLocal ? 2 : 0);
+}
+
 const char* policy_name(ExceptionPolicy p) {
   switch (p) {
     case ExceptionPolicy::kContinue: return "continue";
@@ -133,7 +138,7 @@ Graph::~Graph() {
   executor_.stop(false);
   // DDS entities before the participant.
   for (auto& [name, t] : topics_) {
-    t->reader.reset();
+    t->readers.clear();
     t->writer.reset();
   }
   dds_.reset();
@@ -207,11 +212,12 @@ std::shared_ptr<SubscriptionEndpoint> Graph::add_subscription(
         late.insert(late.end(), p->history.begin(), p->history.end());
       }
     }
-    if (dds_ && !t.reader) {
+    const int key = qos_key(qos);
+    if (dds_ && !t.readers.count(key)) {
       TopicEntry* tp = &t;
-      t.reader = dds_->create_reader(t.dds_name, type, qos, [this, tp](std::shared_ptr<const void> m) {
+      t.readers[key] = dds_->create_reader(t.dds_name, type, qos, [this, tp, key](std::shared_ptr<const void> m) {
         ++dds_received_;
-        deliver_local(*tp, m, nullptr);
+        deliver_local(*tp, m, nullptr, key);
       });
     }
   }
@@ -233,10 +239,12 @@ void Graph::remove(ComponentState& component) {
                 timers_.end());
 }
 
-void Graph::deliver_local(TopicEntry& topic, const std::shared_ptr<const void>& msg, const Qos* offered) {
+void Graph::deliver_local(TopicEntry& topic, const std::shared_ptr<const void>& msg, const Qos* offered,
+                          int reader_key) {
   const auto subs = topic.subscribers();
   for (const auto& s : *subs) {
     if (offered && !Qos::incompatibility(*offered, s->qos).empty()) continue;
+    if (reader_key >= 0 && qos_key(s->qos) != reader_key) continue;
     if (s->deliver(msg)) {
       ++queue_drops_;
       if (s->owner) s->owner->count("dropped");

@@ -81,7 +81,9 @@ struct TopicEntry {
       std::make_shared<std::vector<std::shared_ptr<SubscriptionEndpoint>>>();
   std::vector<std::weak_ptr<PublisherEndpoint>> pubs;
   std::unique_ptr<DdsWriter> writer;
-  std::unique_ptr<DdsReader> reader;
+  /// One DDS reader per distinct (reliability, durability) of the local subscriptions, so a
+  /// best-effort subscriber created first does not weaken a reliable one's delivery.
+  std::map<int, std::unique_ptr<DdsReader>> readers;
   bool writer_latched = false;  ///< a transient-local publisher: always write to DDS
 
   std::shared_ptr<const std::vector<std::shared_ptr<SubscriptionEndpoint>>> subscribers() {
@@ -133,7 +135,10 @@ class Graph {
 
  private:
   TopicEntry& topic_entry(const std::string& name, const TypeInfo& type);
-  void deliver_local(TopicEntry& topic, const std::shared_ptr<const void>& msg, const Qos* offered);
+  /// Hands `msg` to the local subscriptions; `offered` (local publisher) skips incompatible ones,
+  /// `reader_key` (a DDS reader's qos_key) restricts delivery to the subscriptions it serves.
+  void deliver_local(TopicEntry& topic, const std::shared_ptr<const void>& msg, const Qos* offered,
+                     int reader_key = -1);
   void timer_loop();
 
   ContainerOptions options_;

@@ -301,8 +301,12 @@ struct Launcher::Impl {
     if (started) throw std::logic_error("Launcher::run() called twice");
     started = true;
     const TimePoint begin = SteadyClock::now();
-    const std::optional<TimePoint> end =
-        options.duration_s > 0.0 ? std::optional<TimePoint>(after(begin, options.duration_s)) : std::nullopt;
+    const bool bounded = options.duration_s > 0.0;
+    const TimePoint end = bounded ? after(begin, options.duration_s) : TimePoint::max();
+    if (stop_requests.load() > 0) {  // asked to stop before anything started: start nothing
+      note("stop requested before start");
+      return 0;
+    }
     for (Child& c : children) {
       c.next_delay_s = c.spec.respawn_delay_s;
       if (stopping) {
@@ -327,7 +331,7 @@ struct Launcher::Impl {
           kill_all("second stop request");
         }
       }
-      if (end && now >= *end && !stopping) begin_stop("the run's duration (" + format_seconds(options.duration_s) + ") is over");
+      if (bounded && now >= end && !stopping) begin_stop("the run's duration (" + format_seconds(options.duration_s) + ") is over");
       if (stopping && stop_deadline && now >= *stop_deadline) {
         kill_all("still running " + format_seconds(options.stop_timeout_s) + " after SIGTERM");
       }

@@ -29,3 +29,19 @@ target_link_libraries(bench_transport PRIVATE cornfusion_runtime fastrtps cornfu
 target_compile_definitions(bench_transport PRIVATE BENCH_TRANSPORT_PEER="$<TARGET_FILE:bench_transport_peer>")
 add_dependencies(bench_transport bench_transport_peer)
 add_dependencies(benchmarks bench_transport)
+
+# ---- simulator ray casting (cornfusion_sim_scene) ------------------------------------------------
+# Rays/s for a camera frame and a LiDAR sweep of the default field on one thread, per trace mode.
+add_executable(bench_sim_raycast EXCLUDE_FROM_ALL bench_sim_raycast.cpp)
+target_link_libraries(bench_sim_raycast PRIVATE cornfusion_sim_scene benchmark::benchmark cornfusion_warnings)
+add_dependencies(benchmarks bench_sim_raycast)
+# ---- end simulator ray casting -------------------------------------------------------------------
+
+# ---- simulator sensor models (cornfusion_sim_sensors) ----------------------------------------------
+# Per-frame cost of the camera / LiDAR / IMU models with an analytic scene; BM_CastOnly* is the
+# baseline (the same rays cast, nothing else) in the same run.
+add_executable(bench_sim_sensors EXCLUDE_FROM_ALL bench_sim_sensors.cpp)
+target_link_libraries(bench_sim_sensors PRIVATE cornfusion_sim_sensors benchmark::benchmark cornfusion_warnings)
+target_include_directories(bench_sim_sensors PRIVATE ${PROJECT_SOURCE_DIR}/test/sim)
+add_dependencies(benchmarks bench_sim_sensors)
+# ---- end simulator sensor models -------------------------------------------------------------------

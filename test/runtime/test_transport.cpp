@@ -221,6 +221,39 @@ TEST(Transport, NoDoubleDeliveryWithLocalAndRemoteReaders) {
   EXPECT_GT(c.counters().own_samples_dropped, 0u) << "the DDS copies of our own writes must have been seen and dropped";
 }
 
+class BestEffortSink : public runtime::Component {
+ public:
+  explicit BestEffortSink(const runtime::ComponentContext& ctx) : Component(ctx) {
+    subscribe<std_msgs::msg::Header>("/toy/out", runtime::Qos::sensor_data(),
+                                     [this](std::shared_ptr<const std_msgs::msg::Header> m) {
+                                       std::lock_guard<std::mutex> lock(mutex);
+                                       secs.push_back(m->stamp().sec());
+                                     });
+  }
+  std::mutex mutex;
+  std::vector<int32_t> secs;
+};
+
+TEST(Transport, SubscriptionsWithDifferentQosEachGetEverySampleOnce) {
+  // A best-effort subscription created first must not downgrade a reliable one on the same topic:
+  // each (reliability, durability) gets its own DDS reader, and each delivers to its own only.
+  constexpr int n = 40;
+  Container c(options(56 + 100));
+  auto& best_effort = c.add<BestEffortSink>(named("best_effort"));
+  auto& reliable = c.add<Sink>(named("reliable", {{"/toy/in", "/toy/out"}}));
+  c.start();
+  Subprocess source({kPeer, "--role", "source", "--domain", "156", "--count", std::to_string(n)});
+  ASSERT_TRUE(Container::wait_for([&] { return reliable.size() >= static_cast<std::size_t>(n); }, 30s)) << source.output();
+  Container::wait_for([&] { return reliable.size() > static_cast<std::size_t>(n); }, 300ms);
+  EXPECT_EQ(reliable.secs(), iota_secs(n));
+  std::lock_guard<std::mutex> lock(best_effort.mutex);
+  auto be = best_effort.secs;
+  EXPECT_LE(be.size(), static_cast<std::size_t>(n));
+  EXPECT_TRUE(std::is_sorted(be.begin(), be.end()) && std::adjacent_find(be.begin(), be.end()) == be.end())
+      << "best effort may lose samples but never duplicates or reorders them";
+  source.signal(SIGTERM);
+}
+
 class TfListener : public runtime::Component {
  public:
   explicit TfListener(const runtime::ComponentContext& ctx) : Component(ctx) {

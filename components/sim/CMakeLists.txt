@@ -1,0 +1,19 @@
+# components/sim: the corn-field simulator (DESIGN §6).
+
+# ---- sensor models (cornfusion_sim_sensors) ------------------------------------------------------
+# Pure algorithm library: ray casts (RayCaster, ray_caster.hpp) -> RGB-D frames, LiDAR sweeps, IMU
+# samples; the rig's extrinsics and the robot's trajectory. No DDS, no runtime headers.
+cornfusion_library(cornfusion_sim_sensors
+  SOURCES src/rig.cpp src/camera.cpp src/lidar.cpp src/imu.cpp src/trajectory.cpp
+  DEPS Eigen3::Eigen opencv_core)
+# ---- end sensor models ---------------------------------------------------------------------------
+
+# ---- field model and Embree scene (cornfusion_sim_scene) -----------------------------------------
+# Pure algorithm library: the seeded corn field (field.hpp), its triangle meshes (mesh.hpp) and the
+# Embree 3 scene implementing RayCaster (scene.hpp). Embree stays out of the public headers.
+find_package(embree 3 REQUIRED)
+cornfusion_library(cornfusion_sim_scene
+  SOURCES src/field.cpp src/mesh.cpp src/scene.cpp
+  DEPS Eigen3::Eigen
+  PRIVATE_DEPS embree)
+# ---- end field model and Embree scene ------------------------------------------------------------

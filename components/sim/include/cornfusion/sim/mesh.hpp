@@ -1,0 +1,76 @@
+// Triangle meshes from the field model: stalks as tapered tubes, leaves as single-sheet ribbons, the
+// soil as its triangulated height field. Every triangle carries its instance id, class and plant id.
+// Deterministic: the same field gives the same vertex arrays, bit for bit.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "cornfusion/sim/field.hpp"
+
+namespace cornfusion::sim {
+
+/// An indexed triangle mesh in the world frame, with per-triangle labels.
+struct TriangleMesh {
+  std::vector<Eigen::Vector3f> vertices_world;
+  /// Per-vertex unit normals for smooth shading (same size as vertices_world), or empty: flat shading.
+  std::vector<Eigen::Vector3f> normals_world;
+  std::vector<std::array<uint32_t, 3>> triangles;  ///< indices into vertices_world
+  std::vector<uint32_t> instance_ids;  ///< per triangle
+  std::vector<uint8_t> object_classes; ///< per triangle: kClassSoil / kClassLeaf / kClassStalk
+  std::vector<uint32_t> plant_ids;     ///< per triangle, 0 = soil
+
+  std::size_t triangle_count() const { return triangles.size(); }
+  bool empty() const { return triangles.empty(); }
+  /// Appends `other` (indices re-based). @throws std::invalid_argument if exactly one of the two has normals.
+  void append(const TriangleMesh& other);
+  /// @throws std::invalid_argument if the per-triangle arrays, normals or indices are inconsistent.
+  void check() const;
+};
+
+/// Tessellation. Defaults: stalk facets at most r·(1 − cos(π/12)) ≈ 3.4 % of r inside the true surface.
+struct MeshParams {
+  int stalk_sides = 12;        ///< n of the n-gon rings (≥ 3)
+  bool stalk_top_cap = true;   ///< close the top with a fan (the bottom is below the soil)
+  int leaf_half_samples = 2;   ///< cross-section segments per blade half (≥ 1): 2·n + 1 vertices across
+  bool smooth_normals = true;  ///< fill TriangleMesh::normals_world
+};
+
+/// @throws std::invalid_argument naming the field (e.g. "MeshParams.stalk_sides must be >= 3, got 2").
+void validate(const MeshParams& p);
+
+/// Radial distance by which an n-gon ring inscribed in a circle of radius r falls inside the circle, at most.
+double stalk_tessellation_error_m(double radius_m, int sides);
+
+/// Tapered tube along the stalk axis: one n-gon ring per axis vertex, perpendicular to the local axis
+/// direction, ring vertices on the circle of that vertex's radius (rotation-minimising frames, no twist).
+/// Labels: stalk.instance_id, kClassStalk, plant_id. @throws std::invalid_argument on a malformed stalk
+/// (fewer than 2 vertices, radius count mismatch, non-positive radius, repeated vertices).
+TriangleMesh mesh_stalk(const Stalk& stalk, uint32_t plant_id, const MeshParams& params = {});
+
+/// The blade swept along the midrib. At each midrib vertex, at arc length t ∈ [0, w] from the midrib
+/// (w = half width), a half's cross-section point is
+///   c + ±side · X(t) + normal · Z(t),  with direction angle α(τ) = fold + curl · τ / w,
+///   X(t) = ∫₀ᵗ cos α,  Z(t) = ∫₀ᵗ sin α
+/// (+side for one half, −side for the other: both halves rise towards the upper face). The blade is one
+/// sheet; ray hits from either side report the normal facing the ray. A zero half width at the last vertex
+/// becomes a single tip vertex. Labels: leaf.instance_id, kClassLeaf, plant_id.
+/// @throws std::invalid_argument on a malformed leaf (array sizes differ, fewer than 2 vertices).
+TriangleMesh mesh_leaf(const Leaf& leaf, uint32_t plant_id, const MeshParams& params = {});
+
+/// The soil height field as two triangles per cell (diagonal as documented at Soil). Labels: soil.instance_id,
+/// kClassSoil, plant id 0.
+TriangleMesh mesh_soil(const Soil& soil, const MeshParams& params = {});
+
+/// One mesh per object (soil first, then per plant its stalk and leaves, in instance-id order), so each can
+/// be its own scene geometry and be replaced later (EmbreeScene::update_object). Objects that mesh to
+/// nothing are left out.
+std::vector<TriangleMesh> mesh_field(const Field& field, const MeshParams& params = {});
+
+/// All meshes in one (order kept).
+TriangleMesh merge(const std::vector<TriangleMesh>& meshes);
+
+}  // namespace cornfusion::sim

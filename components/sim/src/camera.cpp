@@ -1,0 +1,331 @@
+#include "cornfusion/sim/camera.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "sensor_detail.hpp"
+
+namespace cornfusion::sim {
+
+namespace {
+
+constexpr const char* kCam = "CameraParams";
+constexpr const char* kDepth = "CameraParams.depth";
+constexpr const char* kLight = "Illumination";
+
+// Linear albedos (before the sRGB encoding) of the three surface classes.
+constexpr std::array<float, 3> kLeafAlbedo{0.08f, 0.25f, 0.04f};
+constexpr std::array<float, 3> kStalkAlbedo{0.30f, 0.38f, 0.10f};
+constexpr std::array<float, 3> kSoilAlbedo{0.16f, 0.10f, 0.06f};
+constexpr std::array<float, 3> kSkyRadiance{0.55f, 0.70f, 0.95f};
+
+constexpr uint8_t kClassLeaf = 1;
+constexpr uint8_t kClassStalk = 2;
+
+// Value noise in [-1, 1] on a lattice of `cell_m`, bilinearly interpolated with a smoothstep: a
+// texture fixed to the world, so the same patch of soil looks the same from frame to frame. The
+// lattice values come from a 256 x 256 table (period 256 cells; the two octaves' periods differ).
+const std::array<int8_t, 256 * 256>& lattice_table() {
+  static const std::array<int8_t, 256 * 256> table = [] {
+    std::array<int8_t, 256 * 256> t{};
+    for (uint32_t i = 0; i < t.size(); ++i) t[i] = static_cast<int8_t>(static_cast<int>(detail::hash_u32(i * 0x9E3779B1u + 7u) % 255u) - 127);
+    return t;
+  }();
+  return table;
+}
+
+/// @param inv_cell 1 / cell size in 1/m.
+float value_noise(const std::array<int8_t, 256 * 256>& t, float x_m, float y_m, float inv_cell, uint32_t salt) {
+  const float gx = x_m * inv_cell;
+  const float gy = y_m * inv_cell;
+  const float fx = std::floor(gx);
+  const float fy = std::floor(gy);
+  const auto ix = static_cast<uint32_t>(static_cast<int32_t>(fx)) + salt;
+  const auto iy = static_cast<uint32_t>(static_cast<int32_t>(fy)) + 3u * salt;
+  const float tx = gx - fx;
+  const float ty = gy - fy;
+  auto at = [&t](uint32_t a, uint32_t b) { return static_cast<float>(t[((b & 255u) << 8) | (a & 255u)]); };
+  const float v00 = at(ix, iy);
+  const float v10 = at(ix + 1, iy);
+  const float v01 = at(ix, iy + 1);
+  const float v11 = at(ix + 1, iy + 1);
+  const float sx = tx * tx * (3.0f - 2.0f * tx);
+  const float sy = ty * ty * (3.0f - 2.0f * ty);
+  constexpr float kScale = 1.0f / 127.0f;
+  return kScale * ((v00 * (1.0f - sx) + v10 * sx) * (1.0f - sy) + (v01 * (1.0f - sx) + v11 * sx) * sy);
+}
+
+// Linear [0, 1] -> sRGB 8 bit, as a table of 4096 steps.
+const std::array<uint8_t, 4096>& srgb_table() {
+  static const std::array<uint8_t, 4096> table = [] {
+    std::array<uint8_t, 4096> t{};
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      const double c = static_cast<double>(i) / 4095.0;
+      const double s = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055;
+      t[i] = static_cast<uint8_t>(std::lround(std::clamp(s, 0.0, 1.0) * 255.0));
+    }
+    return t;
+  }();
+  return table;
+}
+
+float srgb_encode(const std::array<uint8_t, 4096>& table, float linear) {
+  const float c = std::clamp(linear, 0.0f, 1.0f);
+  return static_cast<float>(table[static_cast<std::size_t>(static_cast<int>(c * 4095.0f + 0.5f))]);
+}
+
+void validate_light(const Illumination& l) {
+  const double n = l.sun_direction_world.norm();
+  if (!(std::isfinite(n) && n > 1e-9)) detail::throw_bad_param(kLight, "sun_direction_world", "must be a finite non-zero vector", n);
+  detail::require_non_negative(kLight, "sun_irradiance", l.sun_irradiance);
+  detail::require_non_negative(kLight, "ambient", l.ambient);
+  detail::require_non_negative(kLight, "exposure", l.exposure);
+  detail::require_probability(kLight, "leaf_translucency", l.leaf_translucency);
+}
+
+}  // namespace
+
+PinholeIntrinsics pinhole_from_fov(int width, int height, double hfov_deg, double vfov_deg) {
+  if (width < 1) detail::throw_bad_param(kCam, "width", "must be >= 1", width);
+  if (height < 1) detail::throw_bad_param(kCam, "height", "must be >= 1", height);
+  detail::require_open_range(kCam, "hfov_deg", hfov_deg, 0.0, 180.0);
+  detail::require_open_range(kCam, "vfov_deg", vfov_deg, 0.0, 180.0);
+  PinholeIntrinsics k;
+  k.width = width;
+  k.height = height;
+  k.fx_px = 0.5 * width / std::tan(0.5 * detail::deg_to_rad(hfov_deg));
+  k.fy_px = 0.5 * height / std::tan(0.5 * detail::deg_to_rad(vfov_deg));
+  k.cx_px = 0.5 * (width - 1);
+  k.cy_px = 0.5 * (height - 1);
+  return k;
+}
+
+void validate(const CameraParams& p) {
+  (void)pinhole_from_fov(p.width, p.height, p.hfov_deg, p.vfov_deg);
+  const DepthNoiseParams& d = p.depth;
+  detail::require_non_negative(kDepth, "rms_k_per_m", d.rms_k_per_m);
+  detail::require_non_negative(kDepth, "min_z_m", d.min_z_m);
+  detail::require_positive(kDepth, "max_z_m", d.max_z_m);
+  if (!(d.max_z_m > d.min_z_m)) detail::throw_bad_param(kDepth, "max_z_m", "must be > min_z_m", d.max_z_m);
+  if (d.max_z_m > 65.535) detail::throw_bad_param(kDepth, "max_z_m", "must be <= 65.535 (16-bit millimetres)", d.max_z_m);
+  detail::require_positive(kDepth, "near_band_m", d.near_band_m);
+  detail::require_non_negative(kDepth, "near_gain", d.near_gain);
+  detail::require_probability(kDepth, "dropout_base", d.dropout_base);
+  detail::require_non_negative(kDepth, "dropout_per_m2", d.dropout_per_m2);
+  detail::require_open_range(kDepth, "grazing_start_deg", d.grazing_start_deg, 0.0, 90.0);
+  detail::require_non_negative(kDepth, "edge_jump_abs_m", d.edge_jump_abs_m);
+  detail::require_non_negative(kDepth, "edge_jump_rel", d.edge_jump_rel);
+  detail::require_probability(kDepth, "flying_pixel_probability", d.flying_pixel_probability);
+  detail::require_probability(kDepth, "edge_dropout_probability", d.edge_dropout_probability);
+  if (d.quantization_m != 0.001) detail::throw_bad_param(kDepth, "quantization_m", "must be 0.001 (16UC1 millimetres)", d.quantization_m);
+  detail::require_non_negative(kCam, "color_noise_std", p.color_noise_std);
+  detail::require_non_negative(kCam, "soil_texture_contrast", p.soil_texture_contrast);
+  detail::require_non_negative(kCam, "instance_tint", p.instance_tint);
+  detail::require_positive(kCam, "max_ray_range_m", p.max_ray_range_m);
+}
+
+double depth_noise_sigma_m(const DepthNoiseParams& d, double z_m) {
+  if (!(z_m >= d.min_z_m && z_m <= d.max_z_m)) return 0.0;
+  double sigma = d.rms_k_per_m * z_m * z_m;
+  const double near_end = d.min_z_m + d.near_band_m;
+  if (z_m < near_end) {
+    const double x = (near_end - z_m) / d.near_band_m;
+    sigma *= 1.0 + d.near_gain * x * x;
+  }
+  return sigma;
+}
+
+namespace {
+double dropout_from_cos(const DepthNoiseParams& d, double z_m, double cos_incidence, double cos_start) {
+  const double p_range = std::clamp(d.dropout_base + d.dropout_per_m2 * z_m * z_m, 0.0, 1.0);
+  const double p_graze = std::clamp(1.0 - cos_incidence / cos_start, 0.0, 1.0);
+  return 1.0 - (1.0 - p_range) * (1.0 - p_graze);
+}
+}  // namespace
+
+double depth_dropout_probability(const DepthNoiseParams& d, double z_m, double incidence_rad) {
+  return dropout_from_cos(d, z_m, std::fabs(std::cos(incidence_rad)), std::cos(detail::deg_to_rad(d.grazing_start_deg)));
+}
+
+RgbdCamera::RgbdCamera(const CameraParams& params) : params_(params) {
+  validate(params_);
+  intrinsics_ = pinhole_from_fov(params_.width, params_.height, params_.hfov_deg, params_.vfov_deg);
+  rays_optical_.resize(static_cast<std::size_t>(params_.width) * static_cast<std::size_t>(params_.height));
+  std::size_t i = 0;
+  for (int v = 0; v < params_.height; ++v) {
+    for (int u = 0; u < params_.width; ++u) {
+      const Eigen::Vector3d r((u - intrinsics_.cx_px) / intrinsics_.fx_px, (v - intrinsics_.cy_px) / intrinsics_.fy_px, 1.0);
+      rays_optical_[i++] = r.normalized().cast<float>();
+    }
+  }
+}
+
+RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_world_camera_optical,
+                             const Illumination& light, std::mt19937_64& rng) const {
+  validate_light(light);
+  const int W = params_.width;
+  const int H = params_.height;
+  const auto Wz = static_cast<std::size_t>(W);
+  const std::size_t n = rays_optical_.size();
+  const DepthNoiseParams& dp = params_.depth;
+  // Per-pixel draws come from a fast engine seeded by one draw of the caller's rng.
+  detail::FastRng fast(rng());
+
+  RgbdFrame f;
+  f.rgb8.create(H, W, CV_8UC3);
+  f.depth_mm.create(H, W, CV_16UC1);
+  f.instance_id.create(H, W, CV_32SC1);
+  f.object_class.create(H, W, CV_8UC1);
+  f.true_depth_m.create(H, W, CV_32FC1);
+  std::vector<float> cos_incidence(n, 1.0f);
+
+  const Eigen::Matrix3f R = T_world_camera_optical.linear().cast<float>();
+  const Eigen::Vector3f origin = T_world_camera_optical.translation().cast<float>();
+  const Eigen::Vector3f sun = light.sun_direction_world.normalized().cast<float>();
+  const bool shadows = light.cast_shadows && light.sun_irradiance > 0.0;
+  const auto exposure = static_cast<float>(light.exposure);
+  const auto sun_e = static_cast<float>(light.sun_irradiance);
+  const auto ambient = static_cast<float>(light.ambient);
+  const auto transl = static_cast<float>(light.leaf_translucency);
+  const auto tex = static_cast<float>(params_.soil_texture_contrast);
+  const auto tint = static_cast<float>(params_.instance_tint);
+  const auto cnoise = static_cast<float>(params_.color_noise_std);
+  const float sky = exposure * (ambient + 0.5f * sun_e);
+  const std::array<int8_t, 256 * 256>& lattice = lattice_table();
+  const std::array<uint8_t, 4096>& srgb = srgb_table();
+
+  // ---- pass 1, in bands of rows (small buffers that stay in cache): primary rays, shadow rays,
+  // ground-truth images, colour.
+  constexpr int kBandRows = 16;
+  const std::size_t band = static_cast<std::size_t>(kBandRows) * Wz;
+  std::vector<Eigen::Vector3f> origins(band, origin), dirs(band), so(band), sd(band, sun);
+  std::vector<RayHit> hits(band), sh(band);
+  std::vector<uint32_t> shadow_index(band);
+  std::vector<float> visibility(band);
+  for (int v0 = 0; v0 < H; v0 += kBandRows) {
+    const std::size_t i0 = static_cast<std::size_t>(v0) * Wz;
+    const std::size_t m = static_cast<std::size_t>(std::min(kBandRows, H - v0)) * Wz;
+    for (std::size_t j = 0; j < m; ++j) dirs[j] = R * rays_optical_[i0 + j];
+    scene.cast(origins.data(), dirs.data(), m, static_cast<float>(params_.max_ray_range_m), hits.data());
+
+    std::fill(visibility.begin(), visibility.begin() + static_cast<std::ptrdiff_t>(m), 1.0f);
+    if (shadows) {
+      std::size_t ns = 0;
+      for (std::size_t j = 0; j < m; ++j) {
+        const RayHit& h = hits[j];
+        if (!h.hit) continue;
+        const float c = h.normal_world.dot(sun);
+        if (!(c > 0.0f || (c < 0.0f && h.object_class == kClassLeaf && transl > 0.0f))) continue;
+        const float side = c > 0.0f ? 1.0f : -1.0f;
+        const float eps = 2e-3f + 1e-4f * h.distance_m;
+        so[ns] = origin + dirs[j] * h.distance_m + h.normal_world * (side * eps) + sun * eps;
+        shadow_index[ns++] = static_cast<uint32_t>(j);
+      }
+      if (ns > 0) scene.cast(so.data(), sd.data(), ns, 1000.0f, sh.data());
+      for (std::size_t k = 0; k < ns; ++k) visibility[shadow_index[k]] = sh[k].hit ? 0.0f : 1.0f;
+    }
+
+    auto* id_row = f.instance_id.ptr<int32_t>(v0);
+    auto* cls_row = f.object_class.ptr<uint8_t>(v0);
+    auto* z_row = f.true_depth_m.ptr<float>(v0);
+    auto* rgb_row = f.rgb8.ptr<uint8_t>(v0);
+    for (std::size_t j = 0; j < m; ++j) {
+      const RayHit& h = hits[j];
+      std::array<float, 3> L{};
+      if (!h.hit) {
+        z_row[j] = 0.0f;
+        id_row[j] = 0;
+        cls_row[j] = 0;
+        for (std::size_t c = 0; c < 3; ++c) L[c] = kSkyRadiance[c] * sky;
+      } else {
+        z_row[j] = h.distance_m * rays_optical_[i0 + j].z();
+        id_row[j] = static_cast<int32_t>(h.instance_id);
+        cls_row[j] = h.object_class;
+        cos_incidence[i0 + j] = std::fabs(h.normal_world.dot(dirs[j]));
+        const bool plant = h.object_class == kClassLeaf || h.object_class == kClassStalk;
+        const std::array<float, 3>& albedo = h.object_class == kClassLeaf    ? kLeafAlbedo
+                                             : h.object_class == kClassStalk ? kStalkAlbedo
+                                                                             : kSoilAlbedo;
+        const float id_var = static_cast<float>(detail::hash_u32(h.instance_id)) * (2.0f / 4294967295.0f) - 1.0f;
+        float scale = 1.0f + (plant ? tint : 0.5f * tint) * id_var;
+        if (!plant && tex > 0.0f) {
+          const Eigen::Vector3f p = origin + dirs[j] * h.distance_m;
+          const float t = 0.6f * value_noise(lattice, p.x(), p.y(), 1.0f / 0.015f, 17u) +
+                          0.4f * value_noise(lattice, p.x(), p.y(), 1.0f / 0.08f, 91u);
+          scale *= 1.0f + tex * t;
+        }
+        const float cs = h.normal_world.dot(sun);
+        float direct = 0.0f;
+        if (cs > 0.0f) {
+          direct = sun_e * visibility[j] * cs;
+        } else if (h.object_class == kClassLeaf) {
+          direct = sun_e * visibility[j] * transl * (-cs);
+        }
+        const float sky_light = ambient * (0.6f + 0.4f * std::max(0.0f, h.normal_world.z()));
+        const float e = exposure * scale * (sky_light + direct);
+        for (std::size_t c = 0; c < 3; ++c) L[c] = albedo[c] * e;
+      }
+      for (std::size_t c = 0; c < 3; ++c) {
+        float dn = srgb_encode(srgb, L[c]);
+        if (cnoise > 0.0f) dn += cnoise * detail::approx_normal(fast);
+        rgb_row[3 * j + c] = static_cast<uint8_t>(std::clamp(dn, 0.0f, 255.0f) + 0.5f);
+      }
+    }
+  }
+
+  // ---- pass 2: depth (needs the neighbours' true depths for the edge effects)
+  const auto* z_true = f.true_depth_m.ptr<float>(0);
+  const auto min_z = static_cast<float>(dp.min_z_m);
+  const auto max_z = static_cast<float>(dp.max_z_m);
+  auto measurable = [min_z, max_z](float z) { return z > 0.0f && z >= min_z && z <= max_z; };
+  const double cos_start = std::cos(detail::deg_to_rad(dp.grazing_start_deg));
+  auto* out = f.depth_mm.ptr<uint16_t>(0);
+  for (int v = 0; v < H; ++v) {
+    for (int u = 0; u < W; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * Wz + static_cast<std::size_t>(u);
+      out[i] = 0;
+      const float z = z_true[i];
+      if (!measurable(z)) continue;
+      bool valid = detail::uniform01(fast) >= dropout_from_cos(dp, static_cast<double>(z),
+                                                                static_cast<double>(cos_incidence[i]), cos_start);
+      // Edges: the neighbour with the largest depth jump, and whether any neighbour has no return.
+      float jump = 0.0f;
+      bool next_to_nothing = false;
+      const float threshold = static_cast<float>(dp.edge_jump_abs_m + dp.edge_jump_rel * static_cast<double>(z));
+      auto look = [&](std::size_t j) {
+        const float zj = z_true[j];
+        if (!measurable(zj)) {
+          next_to_nothing = true;
+          return;
+        }
+        const float d = zj - z;
+        if (std::fabs(d) > threshold && std::fabs(d) > std::fabs(jump)) jump = d;
+      };
+      if (u > 0) look(i - 1);
+      if (u + 1 < W) look(i + 1);
+      if (v > 0) look(i - Wz);
+      if (v + 1 < H) look(i + Wz);
+      double z_meas = static_cast<double>(z);
+      if (jump != 0.0f) {
+        if (detail::uniform01(fast) < dp.flying_pixel_probability) {
+          z_meas += detail::uniform01(fast) * static_cast<double>(jump);
+        }
+      } else if (next_to_nothing) {
+        if (detail::uniform01(fast) < dp.edge_dropout_probability) valid = false;
+      }
+      if (!valid) continue;
+      z_meas += depth_noise_sigma_m(dp, z_meas) * static_cast<double>(detail::table_normal(fast));
+      const double mm = z_meas * 1000.0 + 0.5;
+      if (mm >= 1.0 && mm < 65536.0) out[i] = static_cast<uint16_t>(mm);
+    }
+  }
+  return f;
+}
+
+RgbdFrame render_rgbd(const RayCaster& scene, const Eigen::Isometry3d& T_world_camera_optical,
+                      const CameraParams& params, const Illumination& light, std::mt19937_64& rng) {
+  return RgbdCamera(params).render(scene, T_world_camera_optical, light, rng);
+}
+
+}  // namespace cornfusion::sim

@@ -1,0 +1,306 @@
+// Meshing of the field model.
+#include "cornfusion/sim/mesh.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Geometry>
+
+namespace cornfusion::sim {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+[[noreturn]] void fail(const std::string& what) { throw std::invalid_argument(what); }
+
+Eigen::Vector3f to_f(const Eigen::Vector3d& v) { return v.cast<float>(); }
+
+uint32_t u32(std::size_t v) { return static_cast<uint32_t>(v); }
+
+void label(TriangleMesh& m, std::size_t from, uint32_t instance_id, uint8_t object_class, uint32_t plant_id) {
+  const std::size_t n = m.triangles.size();
+  m.instance_ids.resize(n, instance_id);
+  m.object_classes.resize(n, object_class);
+  m.plant_ids.resize(n, plant_id);
+  for (std::size_t k = from; k < n; ++k) {
+    m.instance_ids[k] = instance_id;
+    m.object_classes[k] = object_class;
+    m.plant_ids[k] = plant_id;
+  }
+}
+
+/// Unit vector ⟂ t, deterministic.
+Eigen::Vector3d any_perpendicular(const Eigen::Vector3d& t) {
+  const Eigen::Vector3d a = std::abs(t.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  return (a - a.dot(t) * t).normalized();
+}
+
+}  // namespace
+
+void TriangleMesh::append(const TriangleMesh& other) {
+  if (other.vertices_world.empty()) return;
+  if (vertices_world.empty()) {
+    *this = other;
+    return;
+  }
+  if (normals_world.empty() != other.normals_world.empty())
+    fail("TriangleMesh::append: one mesh has vertex normals and the other has none");
+  const auto base = u32(vertices_world.size());
+  vertices_world.insert(vertices_world.end(), other.vertices_world.begin(), other.vertices_world.end());
+  normals_world.insert(normals_world.end(), other.normals_world.begin(), other.normals_world.end());
+  triangles.reserve(triangles.size() + other.triangles.size());
+  for (const auto& t : other.triangles) triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+  instance_ids.insert(instance_ids.end(), other.instance_ids.begin(), other.instance_ids.end());
+  object_classes.insert(object_classes.end(), other.object_classes.begin(), other.object_classes.end());
+  plant_ids.insert(plant_ids.end(), other.plant_ids.begin(), other.plant_ids.end());
+}
+
+void TriangleMesh::check() const {
+  const std::size_t n = triangles.size();
+  if (instance_ids.size() != n || object_classes.size() != n || plant_ids.size() != n)
+    fail("TriangleMesh: instance_ids, object_classes and plant_ids need one entry per triangle");
+  if (!normals_world.empty() && normals_world.size() != vertices_world.size())
+    fail("TriangleMesh: normals_world must be empty or have one entry per vertex");
+  for (const auto& t : triangles) {
+    for (uint32_t i : t) {
+      if (i >= vertices_world.size()) {
+        std::ostringstream os;
+        os << "TriangleMesh: vertex index " << i << " out of range (" << vertices_world.size() << " vertices)";
+        fail(os.str());
+      }
+    }
+  }
+  for (const auto& v : vertices_world) {
+    if (!v.allFinite()) fail("TriangleMesh: non-finite vertex");
+  }
+}
+
+void validate(const MeshParams& p) {
+  if (p.stalk_sides < 3) fail("MeshParams.stalk_sides must be >= 3, got " + std::to_string(p.stalk_sides));
+  if (p.leaf_half_samples < 1)
+    fail("MeshParams.leaf_half_samples must be >= 1, got " + std::to_string(p.leaf_half_samples));
+}
+
+double stalk_tessellation_error_m(double radius_m, int sides) {
+  return radius_m * (1.0 - std::cos(kPi / sides));
+}
+
+TriangleMesh mesh_stalk(const Stalk& stalk, uint32_t plant_id, const MeshParams& params) {
+  validate(params);
+  const std::size_t rings = stalk.axis_world.size();
+  if (rings < 2) fail("mesh_stalk: the axis needs >= 2 vertices");
+  if (stalk.radius_m.size() != rings) fail("mesh_stalk: radius_m needs one entry per axis vertex");
+  std::vector<Eigen::Vector3d> seg_dir(rings - 1);
+  std::vector<double> seg_len(rings - 1);
+  for (std::size_t k = 0; k + 1 < rings; ++k) {
+    const Eigen::Vector3d d = stalk.axis_world[k + 1] - stalk.axis_world[k];
+    seg_len[k] = d.norm();
+    if (!(seg_len[k] > 0.0)) fail("mesh_stalk: repeated axis vertex");
+    seg_dir[k] = d / seg_len[k];
+  }
+  for (double r : stalk.radius_m) {
+    if (!(r > 0.0)) fail("mesh_stalk: radii must be > 0");
+  }
+
+  const auto n = static_cast<std::size_t>(params.stalk_sides);
+  TriangleMesh m;
+  m.vertices_world.reserve(rings * n + n + 1);
+  Eigen::Vector3d u;
+  Eigen::Vector3d t_last;
+  for (std::size_t k = 0; k < rings; ++k) {
+    Eigen::Vector3d t;
+    if (k == 0) {
+      t = seg_dir.front();
+    } else if (k + 1 == rings) {
+      t = seg_dir.back();
+    } else {
+      t = (seg_dir[k - 1] + seg_dir[k]).normalized();
+    }
+    u = k == 0 ? any_perpendicular(t) : Eigen::Vector3d((u - u.dot(t) * t).normalized());
+    const Eigen::Vector3d v = t.cross(u);
+    // Taper: the cone's normal leans towards the top by dr/ds.
+    const std::size_t a = k == 0 ? 0 : k - 1;
+    const std::size_t b = k + 1 == rings ? k : k + 1;
+    const double dr_ds = (stalk.radius_m[b] - stalk.radius_m[a]) / (stalk.axis_world[b] - stalk.axis_world[a]).norm();
+    for (std::size_t j = 0; j < n; ++j) {
+      const double th = 2.0 * kPi * static_cast<double>(j) / static_cast<double>(n);
+      const Eigen::Vector3d radial = std::cos(th) * u + std::sin(th) * v;
+      m.vertices_world.push_back(to_f(stalk.axis_world[k] + stalk.radius_m[k] * radial));
+      if (params.smooth_normals) m.normals_world.push_back(to_f((radial - dr_ds * t).normalized()));
+    }
+    t_last = t;
+  }
+  for (std::size_t k = 0; k + 1 < rings; ++k) {
+    for (std::size_t j = 0; j < n; ++j) {
+      const uint32_t a = u32(k * n + j);
+      const uint32_t b = u32(k * n + (j + 1) % n);
+      const uint32_t c = u32((k + 1) * n + j);
+      const uint32_t d = u32((k + 1) * n + (j + 1) % n);
+      m.triangles.push_back({a, b, d});
+      m.triangles.push_back({a, d, c});
+    }
+  }
+  if (params.stalk_top_cap) {
+    // Own vertices, so the cap's smooth normal is the axis direction, not the tube's radial one.
+    const auto first = u32(m.vertices_world.size());
+    for (std::size_t j = 0; j < n; ++j) {
+      m.vertices_world.push_back(m.vertices_world[(rings - 1) * n + j]);
+      if (params.smooth_normals) m.normals_world.push_back(to_f(t_last));
+    }
+    const auto centre = u32(m.vertices_world.size());
+    m.vertices_world.push_back(to_f(stalk.axis_world.back()));
+    if (params.smooth_normals) m.normals_world.push_back(to_f(t_last));
+    for (std::size_t j = 0; j < n; ++j) {
+      m.triangles.push_back({centre, first + u32(j), first + u32((j + 1) % n)});
+    }
+  }
+  label(m, 0, stalk.instance_id, kClassStalk, plant_id);
+  return m;
+}
+
+TriangleMesh mesh_leaf(const Leaf& leaf, uint32_t plant_id, const MeshParams& params) {
+  validate(params);
+  const std::size_t count = leaf.centreline_world.size();
+  if (count < 2) fail("mesh_leaf: the centreline needs >= 2 vertices");
+  if (leaf.tangent_world.size() != count || leaf.side_world.size() != count || leaf.normal_world.size() != count ||
+      leaf.half_width_m.size() != count || leaf.fold_rad.size() != count || leaf.curl_rad.size() != count)
+    fail("mesh_leaf: every per-vertex array needs one entry per centreline vertex");
+
+  const auto h = static_cast<std::size_t>(params.leaf_half_samples);
+  const std::size_t across = 2 * h + 1;
+  const bool tip = leaf.half_width_m.back() <= 0.0;
+  const std::size_t full_rings = tip ? count - 1 : count;
+  TriangleMesh m;
+  m.vertices_world.reserve(full_rings * across + 1);
+  for (std::size_t i = 0; i < full_rings; ++i) {
+    const Eigen::Vector3d& c = leaf.centreline_world[i];
+    const Eigen::Vector3d& t = leaf.tangent_world[i];
+    const Eigen::Vector3d& s = leaf.side_world[i];
+    const Eigen::Vector3d& nrm = leaf.normal_world[i];
+    const double w = std::max(0.0, leaf.half_width_m[i]);
+    const double fold = leaf.fold_rad[i];
+    const double curl = leaf.curl_rad[i];
+    for (std::size_t q = 0; q < across; ++q) {
+      const double sign = q < h ? -1.0 : 1.0;
+      const double frac = static_cast<double>(q < h ? h - q : q - h) / static_cast<double>(h);
+      const double tt = frac * w;
+      double x = 0.0;
+      double z = 0.0;
+      if (w > 0.0 && std::abs(curl) > 1e-9) {
+        const double k = curl / w;
+        x = (std::sin(fold + k * tt) - std::sin(fold)) / k;
+        z = (std::cos(fold) - std::cos(fold + k * tt)) / k;
+      } else {
+        x = tt * std::cos(fold);
+        z = tt * std::sin(fold);
+      }
+      m.vertices_world.push_back(to_f(c + sign * x * s + z * nrm));
+      if (params.smooth_normals) {
+        Eigen::Vector3d n_v = nrm;
+        if (q != h) {
+          const double alpha = fold + curl * frac;
+          const Eigen::Vector3d e = sign * std::cos(alpha) * s + std::sin(alpha) * nrm;  // across, outwards
+          n_v = sign > 0.0 ? t.cross(e) : e.cross(t);
+        }
+        m.normals_world.push_back(to_f(n_v.normalized()));
+      }
+    }
+  }
+  for (std::size_t i = 0; i + 1 < full_rings; ++i) {
+    for (std::size_t q = 0; q + 1 < across; ++q) {
+      const uint32_t a = u32(i * across + q);
+      const uint32_t b = u32(i * across + q + 1);
+      const uint32_t c = u32((i + 1) * across + q);
+      const uint32_t d = u32((i + 1) * across + q + 1);
+      m.triangles.push_back({a, d, b});
+      m.triangles.push_back({a, c, d});
+    }
+  }
+  if (tip) {
+    const auto tip_index = u32(m.vertices_world.size());
+    m.vertices_world.push_back(to_f(leaf.centreline_world.back()));
+    if (params.smooth_normals) m.normals_world.push_back(to_f(leaf.normal_world.back().normalized()));
+    const std::size_t last = full_rings - 1;
+    for (std::size_t q = 0; q + 1 < across; ++q) {
+      m.triangles.push_back({u32(last * across + q), tip_index, u32(last * across + q + 1)});
+    }
+  }
+  label(m, 0, leaf.instance_id, kClassLeaf, plant_id);
+  return m;
+}
+
+TriangleMesh mesh_soil(const Soil& soil, const MeshParams& params) {
+  validate(params);
+  if (soil.nx < 2 || soil.ny < 2 || soil.heights_m.size() != static_cast<std::size_t>(soil.nx) * static_cast<std::size_t>(soil.ny))
+    fail("mesh_soil: the grid needs nx, ny >= 2 and nx * ny heights");
+  const auto nx = static_cast<std::size_t>(soil.nx);
+  const auto ny = static_cast<std::size_t>(soil.ny);
+  TriangleMesh m;
+  m.vertices_world.reserve(nx * ny);
+  for (std::size_t j = 0; j < ny; ++j) {
+    for (std::size_t i = 0; i < nx; ++i) {
+      m.vertices_world.emplace_back(static_cast<float>(soil.origin_x_m + static_cast<double>(i) * soil.cell_m),
+                                    static_cast<float>(soil.origin_y_m + static_cast<double>(j) * soil.cell_m),
+                                    static_cast<float>(soil.heights_m[j * nx + i]));
+    }
+  }
+  if (params.smooth_normals) {
+    m.normals_world.reserve(nx * ny);
+    for (std::size_t j = 0; j < ny; ++j) {
+      for (std::size_t i = 0; i < nx; ++i) {
+        const std::size_t i0 = i == 0 ? 0 : i - 1;
+        const std::size_t i1 = i + 1 == nx ? i : i + 1;
+        const std::size_t j0 = j == 0 ? 0 : j - 1;
+        const std::size_t j1 = j + 1 == ny ? j : j + 1;
+        const double dzdx = (soil.heights_m[j * nx + i1] - soil.heights_m[j * nx + i0]) /
+                            (static_cast<double>(i1 - i0) * soil.cell_m);
+        const double dzdy = (soil.heights_m[j1 * nx + i] - soil.heights_m[j0 * nx + i]) /
+                            (static_cast<double>(j1 - j0) * soil.cell_m);
+        m.normals_world.push_back(to_f(Eigen::Vector3d(-dzdx, -dzdy, 1.0).normalized()));
+      }
+    }
+  }
+  m.triangles.reserve(2 * (nx - 1) * (ny - 1));
+  for (std::size_t j = 0; j + 1 < ny; ++j) {
+    for (std::size_t i = 0; i + 1 < nx; ++i) {
+      const uint32_t v00 = u32(j * nx + i);
+      const uint32_t v10 = u32(j * nx + i + 1);
+      const uint32_t v01 = u32((j + 1) * nx + i);
+      const uint32_t v11 = u32((j + 1) * nx + i + 1);
+      m.triangles.push_back({v00, v10, v11});
+      m.triangles.push_back({v00, v11, v01});
+    }
+  }
+  label(m, 0, soil.instance_id, kClassSoil, 0);
+  return m;
+}
+
+std::vector<TriangleMesh> mesh_field(const Field& field, const MeshParams& params) {
+  validate(params);
+  std::vector<TriangleMesh> meshes;
+  meshes.reserve(1 + field.plants.size() * 10);
+  meshes.push_back(mesh_soil(field.soil, params));
+  for (const Plant& plant : field.plants) {
+    meshes.push_back(mesh_stalk(plant.stalk, plant.plant_id, params));
+    for (const Leaf& leaf : plant.leaves) meshes.push_back(mesh_leaf(leaf, plant.plant_id, params));
+  }
+  return meshes;
+}
+
+TriangleMesh merge(const std::vector<TriangleMesh>& meshes) {
+  TriangleMesh out;
+  std::size_t v = 0;
+  std::size_t t = 0;
+  for (const auto& m : meshes) {
+    v += m.vertices_world.size();
+    t += m.triangles.size();
+  }
+  out.vertices_world.reserve(v);
+  out.triangles.reserve(t);
+  for (const auto& m : meshes) out.append(m);
+  return out;
+}
+
+}  // namespace cornfusion::sim

@@ -1,0 +1,370 @@
+// Embree 3 scene: one triangle geometry per mesh, single-ray or packet tracing.
+#include "cornfusion/sim/scene.hpp"
+
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <unordered_map>
+#include <utility>
+
+namespace cornfusion::sim {
+namespace {
+
+const char* error_name(RTCError e) {
+  switch (e) {
+    case RTC_ERROR_NONE: return "none";
+    case RTC_ERROR_UNKNOWN: return "unknown";
+    case RTC_ERROR_INVALID_ARGUMENT: return "invalid argument";
+    case RTC_ERROR_INVALID_OPERATION: return "invalid operation";
+    case RTC_ERROR_OUT_OF_MEMORY: return "out of memory";
+    case RTC_ERROR_UNSUPPORTED_CPU: return "unsupported CPU";
+    case RTC_ERROR_CANCELLED: return "cancelled";
+  }
+  return "?";
+}
+
+void check_device(RTCDevice device, const char* what) {
+  const RTCError e = rtcGetDeviceError(device);
+  if (e != RTC_ERROR_NONE) throw std::runtime_error(std::string("EmbreeScene: ") + what + " failed: " + error_name(e));
+}
+
+RTCBuildQuality parse_quality(const std::string& q) {
+  if (q == "low") return RTC_BUILD_QUALITY_LOW;
+  if (q == "medium") return RTC_BUILD_QUALITY_MEDIUM;
+  if (q == "high") return RTC_BUILD_QUALITY_HIGH;
+  throw std::invalid_argument("EmbreeSceneOptions.build_quality must be low, medium or high, got '" + q + "'");
+}
+
+/// One geometry's labels and shading data, indexed by Embree's primID.
+struct Geometry {
+  TriangleMesh mesh;          // the labels, triangles and normals used on hits
+  bool single_instance = false;
+  bool attached = false;
+  // Labels of a single-instance mesh, so a hit needs no per-triangle lookup.
+  uint32_t instance_id = 0;
+  uint8_t object_class = 0;
+  uint32_t plant_id = 0;
+  bool smooth = false;        // options.smooth_normals && the mesh has normals
+  // Per triangle, its three vertex normals side by side: one cache line per hit instead of four loads.
+  std::vector<std::array<Eigen::Vector3f, 3>> corner_normals;
+
+  void set(const TriangleMesh& m, bool smooth_normals);
+};
+
+void Geometry::set(const TriangleMesh& m, bool smooth_normals) {
+  mesh = m;
+  single_instance = !m.instance_ids.empty() &&
+                    std::all_of(m.instance_ids.begin(), m.instance_ids.end(),
+                                [&](uint32_t id) { return id == m.instance_ids[0]; }) &&
+                    std::all_of(m.object_classes.begin(), m.object_classes.end(),
+                                [&](uint8_t c) { return c == m.object_classes[0]; }) &&
+                    std::all_of(m.plant_ids.begin(), m.plant_ids.end(), [&](uint32_t id) { return id == m.plant_ids[0]; });
+  if (single_instance) {
+    instance_id = m.instance_ids[0];
+    object_class = m.object_classes[0];
+    plant_id = m.plant_ids[0];
+  }
+  smooth = smooth_normals && !m.normals_world.empty();
+  corner_normals.clear();
+  if (smooth) {
+    corner_normals.reserve(m.triangles.size());
+    for (const auto& t : m.triangles)
+      corner_normals.push_back({m.normals_world[t[0]], m.normals_world[t[1]], m.normals_world[t[2]]});
+  }
+}
+
+}  // namespace
+
+struct EmbreeScene::Impl {
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+  EmbreeSceneOptions options;
+  RTCBuildQuality quality = RTC_BUILD_QUALITY_HIGH;
+  TraceMode mode = TraceMode::kSingle;
+  std::vector<Geometry> geometries;                  // index = Embree geomID
+  std::unordered_map<uint32_t, unsigned> by_instance;  // instance id → geomID (single-instance meshes)
+  std::size_t triangles = 0;
+
+  std::vector<RTCGeometry> handles;                  // index = geomID
+  ~Impl() {
+    for (RTCGeometry g : handles) rtcReleaseGeometry(g);
+    if (scene != nullptr) rtcReleaseScene(scene);
+    if (device != nullptr) rtcReleaseDevice(device);
+  }
+
+  /// Writes m's vertices and triangles into g's buffers, reallocating them if the sizes changed, and
+  /// commits the geometry.
+  void fill(RTCGeometry g, const TriangleMesh& m, bool same_sizes) {
+    float* v = nullptr;
+    unsigned* idx = nullptr;
+    if (same_sizes) {
+      v = static_cast<float*>(rtcGetGeometryBufferData(g, RTC_BUFFER_TYPE_VERTEX, 0));
+      idx = static_cast<unsigned*>(rtcGetGeometryBufferData(g, RTC_BUFFER_TYPE_INDEX, 0));
+    } else {
+      v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                      3 * sizeof(float), m.vertices_world.size()));
+      idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                           3 * sizeof(unsigned), m.triangles.size()));
+    }
+    check_device(device, "setting geometry buffers");
+    if (v == nullptr || idx == nullptr) throw std::runtime_error("EmbreeScene: Embree returned no geometry buffer");
+    for (std::size_t k = 0; k < m.vertices_world.size(); ++k) {
+      v[3 * k + 0] = m.vertices_world[k].x();
+      v[3 * k + 1] = m.vertices_world[k].y();
+      v[3 * k + 2] = m.vertices_world[k].z();
+    }
+    for (std::size_t k = 0; k < m.triangles.size(); ++k) {
+      idx[3 * k + 0] = m.triangles[k][0];
+      idx[3 * k + 1] = m.triangles[k][1];
+      idx[3 * k + 2] = m.triangles[k][2];
+    }
+    if (same_sizes) {
+      rtcUpdateGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0);
+      rtcUpdateGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0);
+    }
+    rtcCommitGeometry(g);
+    check_device(device, "rtcCommitGeometry");
+  }
+
+  /// A new geometry for m, attached as geom_id; the scene keeps a reference, so does `handles`.
+  void attach(unsigned geom_id, const TriangleMesh& m) {
+    RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    check_device(device, "rtcNewGeometry");
+    handles.push_back(g);  // released in ~Impl
+    rtcSetGeometryBuildQuality(g, quality);
+    fill(g, m, false);
+    rtcAttachGeometryByID(scene, g, geom_id);
+    check_device(device, "rtcAttachGeometryByID");
+  }
+
+  void commit() {
+    rtcCommitScene(scene);
+    check_device(device, "rtcCommitScene");
+  }
+
+  // Fills `hit` from Embree's answer for one ray.
+  void finish(unsigned geom_id, unsigned prim_id, float u, float v, float ng_x, float ng_y, float ng_z, float tfar,
+              const Eigen::Vector3f& dir, float max_range, RayHit& hit) const {
+    if (geom_id == RTC_INVALID_GEOMETRY_ID) {
+      hit.hit = false;
+      hit.distance_m = max_range;
+      hit.normal_world = Eigen::Vector3f::UnitZ();
+      hit.instance_id = 0;
+      hit.object_class = 0;
+      hit.plant_id = 0;
+      return;
+    }
+    const Geometry& g = geometries[geom_id];
+    const TriangleMesh& m = g.mesh;
+    hit.hit = true;
+    hit.distance_m = tfar;
+    if (g.single_instance) {
+      hit.instance_id = g.instance_id;
+      hit.object_class = g.object_class;
+      hit.plant_id = g.plant_id;
+    } else {
+      hit.instance_id = m.instance_ids[prim_id];
+      hit.object_class = m.object_classes[prim_id];
+      hit.plant_id = m.plant_ids[prim_id];
+    }
+    Eigen::Vector3f ng(ng_x, ng_y, ng_z);
+    const float len = ng.norm();
+    ng = len > 0.0f ? Eigen::Vector3f(ng / len) : Eigen::Vector3f(-dir);
+    if (ng.dot(dir) > 0.0f) ng = -ng;
+    if (g.smooth) {
+      const auto& c = g.corner_normals[prim_id];
+      Eigen::Vector3f ns = (1.0f - u - v) * c[0] + u * c[1] + v * c[2];
+      if (ns.dot(ng) < 0.0f) ns = -ns;  // the sheet's side the ray is on
+      const float ls = ns.norm();
+      if (ls > 0.0f) {
+        ns /= ls;
+        if (ns.dot(dir) < 0.0f) {
+          hit.normal_world = ns;
+          return;
+        }
+      }
+    }
+    hit.normal_world = ng;
+  }
+
+  template <int N, typename RayHitN, typename IntersectN>
+  void cast_packets(const Eigen::Vector3f* o, const Eigen::Vector3f* d, std::size_t n, float max_range, RayHit* hits,
+                    RTCIntersectContext* ctx, IntersectN intersect) const {
+    alignas(64) RayHitN rh;
+    alignas(64) int valid[N];
+    for (std::size_t base = 0; base < n; base += N) {
+      const std::size_t count = std::min<std::size_t>(N, n - base);
+      for (std::size_t i = 0; i < static_cast<std::size_t>(N); ++i) {
+        const std::size_t r = base + std::min(i, count - 1);
+        valid[i] = i < count ? -1 : 0;
+        rh.ray.org_x[i] = o[r].x();
+        rh.ray.org_y[i] = o[r].y();
+        rh.ray.org_z[i] = o[r].z();
+        rh.ray.dir_x[i] = d[r].x();
+        rh.ray.dir_y[i] = d[r].y();
+        rh.ray.dir_z[i] = d[r].z();
+        rh.ray.tnear[i] = 0.0f;
+        rh.ray.tfar[i] = max_range;
+        rh.ray.time[i] = 0.0f;
+        rh.ray.mask[i] = 0xFFFFFFFFu;
+        rh.ray.id[i] = static_cast<unsigned>(i);
+        rh.ray.flags[i] = 0;
+        rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+      }
+      intersect(valid, scene, ctx, &rh);
+      for (std::size_t i = 0; i < count; ++i) {
+        finish(rh.hit.geomID[i], rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i], rh.hit.Ng_x[i], rh.hit.Ng_y[i],
+               rh.hit.Ng_z[i], rh.ray.tfar[i], d[base + i], max_range, hits[base + i]);
+      }
+    }
+  }
+};
+
+EmbreeScene::EmbreeScene(const std::vector<TriangleMesh>& meshes, const EmbreeSceneOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& s = *impl_;
+  s.options = options;
+  s.quality = parse_quality(options.build_quality);
+  if (options.build_threads < 1)
+    throw std::invalid_argument("EmbreeSceneOptions.build_threads must be >= 1, got " +
+                                std::to_string(options.build_threads));
+  for (const auto& m : meshes) m.check();
+
+  const std::string config = "threads=" + std::to_string(options.build_threads);
+  s.device = rtcNewDevice(config.c_str());
+  if (s.device == nullptr) throw std::runtime_error(std::string("EmbreeScene: rtcNewDevice failed: ") + error_name(rtcGetDeviceError(nullptr)));
+  s.scene = rtcNewScene(s.device);
+  check_device(s.device, "rtcNewScene");
+  // Embree builds a two-level BVH (per-geometry BVHs under a top level, so an update rebuilds only what
+  // changed) when the scene's build quality is LOW; each geometry then keeps its own quality.
+  rtcSetSceneBuildQuality(s.scene, options.dynamic ? RTC_BUILD_QUALITY_LOW : s.quality);
+  if (options.dynamic) rtcSetSceneFlags(s.scene, RTC_SCENE_FLAG_DYNAMIC);
+
+  switch (options.trace) {
+    case TraceMode::kAuto:
+      if (rtcGetDeviceProperty(s.device, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED) != 0) {
+        s.mode = TraceMode::kPacket16;
+      } else if (rtcGetDeviceProperty(s.device, RTC_DEVICE_PROPERTY_NATIVE_RAY8_SUPPORTED) != 0) {
+        s.mode = TraceMode::kPacket8;
+      } else if (rtcGetDeviceProperty(s.device, RTC_DEVICE_PROPERTY_NATIVE_RAY4_SUPPORTED) != 0) {
+        s.mode = TraceMode::kPacket4;
+      } else {
+        s.mode = TraceMode::kSingle;
+      }
+      break;
+    default:
+      s.mode = options.trace;
+  }
+
+  for (const auto& m : meshes) {
+    if (m.empty()) continue;
+    const auto id = static_cast<unsigned>(s.geometries.size());
+    s.attach(id, m);
+    Geometry g;
+    g.set(m, options.smooth_normals);
+    g.attached = true;
+    if (g.single_instance) {
+      // A second mesh with the same single id makes that id ambiguous: not updatable.
+      const auto [it, inserted] = s.by_instance.emplace(m.instance_ids[0], id);
+      if (!inserted) it->second = std::numeric_limits<unsigned>::max();
+    } else {
+      for (uint32_t iid : m.instance_ids) s.by_instance[iid] = std::numeric_limits<unsigned>::max();
+    }
+    s.triangles += m.triangle_count();
+    s.geometries.push_back(std::move(g));
+  }
+  s.commit();
+}
+
+EmbreeScene::~EmbreeScene() = default;
+EmbreeScene::EmbreeScene(EmbreeScene&&) noexcept = default;
+EmbreeScene& EmbreeScene::operator=(EmbreeScene&&) noexcept = default;
+
+void EmbreeScene::cast(const Eigen::Vector3f* origins_world, const Eigen::Vector3f* directions_world, std::size_t n,
+                       float max_range_m, RayHit* hits) const {
+  if (!(max_range_m > 0.0f))
+    throw std::invalid_argument("EmbreeScene::cast: max_range_m must be > 0, got " + std::to_string(max_range_m));
+  if (n == 0) return;
+  const Impl& s = *impl_;
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = s.options.coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  switch (s.mode) {
+    case TraceMode::kPacket4:
+      s.cast_packets<4, RTCRayHit4>(origins_world, directions_world, n, max_range_m, hits, &ctx, rtcIntersect4);
+      return;
+    case TraceMode::kPacket8:
+      s.cast_packets<8, RTCRayHit8>(origins_world, directions_world, n, max_range_m, hits, &ctx, rtcIntersect8);
+      return;
+    case TraceMode::kPacket16:
+      s.cast_packets<16, RTCRayHit16>(origins_world, directions_world, n, max_range_m, hits, &ctx, rtcIntersect16);
+      return;
+    case TraceMode::kAuto:
+    case TraceMode::kSingle:
+      break;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    RTCRayHit rh;
+    rh.ray.org_x = origins_world[i].x();
+    rh.ray.org_y = origins_world[i].y();
+    rh.ray.org_z = origins_world[i].z();
+    rh.ray.dir_x = directions_world[i].x();
+    rh.ray.dir_y = directions_world[i].y();
+    rh.ray.dir_z = directions_world[i].z();
+    rh.ray.tnear = 0.0f;
+    rh.ray.tfar = max_range_m;
+    rh.ray.time = 0.0f;
+    rh.ray.mask = 0xFFFFFFFFu;
+    rh.ray.id = 0;
+    rh.ray.flags = 0;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(s.scene, &ctx, &rh);
+    s.finish(rh.hit.geomID, rh.hit.primID, rh.hit.u, rh.hit.v, rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z, rh.ray.tfar,
+             directions_world[i], max_range_m, hits[i]);
+  }
+}
+
+void EmbreeScene::update_object(uint32_t instance_id, const TriangleMesh& mesh) {
+  Impl& s = *impl_;
+  const auto it = s.by_instance.find(instance_id);
+  if (it == s.by_instance.end() || it->second == std::numeric_limits<unsigned>::max())
+    throw std::invalid_argument("EmbreeScene::update_object: instance " + std::to_string(instance_id) +
+                                " is not a geometry of its own in this scene");
+  mesh.check();
+  for (uint32_t iid : mesh.instance_ids) {
+    if (iid != instance_id)
+      throw std::invalid_argument("EmbreeScene::update_object: the new mesh carries instance " + std::to_string(iid) +
+                                  ", not " + std::to_string(instance_id));
+  }
+  const unsigned id = it->second;
+  Geometry& g = s.geometries[id];
+  RTCGeometry handle = s.handles[id];
+  if (mesh.empty()) {
+    if (g.attached) rtcDisableGeometry(handle);
+    g.attached = false;
+  } else {
+    const bool same_sizes = mesh.vertices_world.size() == g.mesh.vertices_world.size() &&
+                            mesh.triangles.size() == g.mesh.triangles.size();
+    s.fill(handle, mesh, same_sizes);
+    if (!g.attached) rtcEnableGeometry(handle);
+    g.attached = true;
+  }
+  check_device(s.device, "updating a geometry");
+  s.triangles -= g.mesh.triangle_count();  // an empty (hidden) mesh counts 0
+  g.set(mesh, s.options.smooth_normals);
+  s.triangles += mesh.triangle_count();
+  s.commit();
+}
+
+TraceMode EmbreeScene::trace_mode() const { return impl_->mode; }
+std::size_t EmbreeScene::geometry_count() const { return impl_->geometries.size(); }
+std::size_t EmbreeScene::triangle_count() const { return impl_->triangles; }
+
+}  // namespace cornfusion::sim
