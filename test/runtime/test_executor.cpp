@@ -8,6 +8,7 @@
 #include "../../runtime/src/executor.hpp"
 #include "cornfusion/runtime/container.hpp"
 #include "cornfusion/runtime/registry.hpp"
+#include "rosgraph_msgs/msg/Clock.h"
 #include "toys.hpp"
 
 namespace cornfusion::test {
@@ -119,24 +120,59 @@ TEST(Executor, StopDrainsOrDropsDeterministically) {
 class Ticker : public runtime::Component {
  public:
   explicit Ticker(const runtime::ComponentContext& ctx) : Component(ctx) {
-    create_timer(0.002, [this] { log.push_back('a'); });
-    create_timer(0.005, [this] { log.push_back('b'); });
+    create_timer(0.002, [this] { append('a'); });
+    create_timer(0.005, [this] { append('b'); });
   }
-  std::string log;  // only touched by this component's (exclusive) callbacks
+  void append(char c) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    log_.push_back(c);
+  }
+  std::string log() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return log_;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::string log_;
 };
 
-TEST(Timers, FireInDeadlineOrder) {
-  Container c(local(2));
-  auto& t = c.add<Ticker>(named("ticker"));
+class ClockDriver : public runtime::Component {
+ public:
+  explicit ClockDriver(const runtime::ComponentContext& ctx) : Component(ctx) {
+    pub_ = publisher<rosgraph_msgs::msg::Clock>("/clock");
+  }
+  void set_ms(int64_t ms) {
+    rosgraph_msgs::msg::Clock c;
+    c.clock().sec(static_cast<int32_t>(ms / 1000));
+    c.clock().nanosec(static_cast<uint32_t>((ms % 1000) * 1000000));
+    pub_.publish(std::move(c));
+  }
+
+ private:
+  runtime::Publisher<rosgraph_msgs::msg::Clock> pub_;
+};
+
+TEST(Timers, FireInDeadlineOrderOnSimTime) {
+  // Sim time stepped 1 ms at a time; after each step wait until the due callbacks ran. The log
+  // must be exactly the deadline order of a 2 ms and a 5 ms timer (ties: creation order).
+  ContainerOptions o = local(2);
+  o.use_sim_time = true;
+  Container c(o);
+  auto& clock = c.add<ClockDriver>(named("clock"));
+  auto& ticker = c.add<Ticker>(named("ticker"));
   c.start();
-  Container::wait_for([&] { return c.clock().now() < 0; }, 120ms);  // runs the timers for 120 ms
+  std::string expected;
+  for (int64_t ms = 1; ms <= 40; ++ms) {
+    if (ms % 2 == 0) expected += 'a';
+    if (ms % 5 == 0) expected += 'b';
+    clock.set_ms(ms);
+    ASSERT_TRUE(Container::wait_for([&] { return ticker.log().size() >= expected.size(); }, 5s))
+        << "at " << ms << " ms: " << ticker.log();
+  }
   c.shutdown(false);
-  // With periods 2 ms and 5 ms, between consecutive b's there are at least 2 a's; a first.
-  ASSERT_GE(t.log.size(), 10u) << t.log;
-  EXPECT_EQ(t.log.front(), 'a');
-  const std::size_t a = static_cast<std::size_t>(std::count(t.log.begin(), t.log.end(), 'a'));
-  const std::size_t b = t.log.size() - a;
-  EXPECT_GE(a, 2 * b) << t.log;
+  EXPECT_EQ(ticker.log(), expected);
+  EXPECT_EQ(c.clock().now(), 40'000'000);
 }
 
 class Thrower : public runtime::Component {
@@ -200,9 +236,8 @@ TEST(ExceptionPolicy, ExitProcessRequestsShutdownWithNonZeroCode) {
   auto o = named("thrower");
   o.on_exception = runtime::ExceptionPolicy::kExitProcess;
   c.add<Thrower>(o);
+  feeder.pub.publish(std_msgs::msg::Header());  // queued; runs (and throws) once spin starts
   std::thread spinner([&] { c.spin(); });
-  ASSERT_TRUE(Container::wait_for([&] { return c.counters().local_deliveries > 0 || true; }, 1s));
-  feeder.pub.publish(std_msgs::msg::Header());
   spinner.join();  // spin returns because the component asked the process to exit
   EXPECT_NE(c.exit_code(), 0);
 }
