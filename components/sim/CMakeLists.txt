@@ -17,3 +17,10 @@ cornfusion_library(cornfusion_sim_scene
   DEPS Eigen3::Eigen
   PRIVATE_DEPS embree)
 # ---- end field model and Embree scene ------------------------------------------------------------
+
+# ---- simulator component (cornfusion_sim_components) ---------------------------------------------
+# cornfusion::sim::FieldSimulator: the field, rig and sensors above wired to the sensor topics, /clock,
+# /tf_static and the ground truth (component.cpp).
+cornfusion_component(cornfusion_sim_components SOURCES component.cpp
+  DEPS cornfusion_sim_scene cornfusion_sim_sensors cornfusion_common)
+# ---- end simulator component ---------------------------------------------------------------------

@@ -8,3 +8,10 @@ target_include_directories(test_sim_sensors PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # ---- field model and Embree scene (cornfusion_sim_scene) -----------------------------------------
 cornfusion_gtest(test_sim_scene SOURCES test_sim_scene.cpp DEPS cornfusion_sim_scene)
 # ---- end field model and Embree scene ------------------------------------------------------------
+
+# ---- simulator component (cornfusion_sim_components) ---------------------------------------------
+# Loads libcornfusion_sim_components.so from the build tree's lib/components by class name.
+cornfusion_gtest(test_sim_component SOURCES test_sim_component.cpp
+  DEPS cornfusion_runtime cornfusion_common cornfusion_msgs TIMEOUT 120)
+add_dependencies(test_sim_component cornfusion_sim_components)
+# ---- end simulator component ---------------------------------------------------------------------

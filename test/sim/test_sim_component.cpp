@@ -1,0 +1,304 @@
+// The simulator component (cornfusion::sim::FieldSimulator, loaded from its library by class name) in
+// a container without DDS, with a recording sink: every topic is published with stamps on the
+// expected sim-time grid; the same seed gives bit-identical messages, another seed others; /tf_static
+// reaches a subscriber that joins late.
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "corn_msgs/msg/GroundTruth.h"
+#include "cornfusion/common/time.hpp"
+#include "cornfusion/runtime/container.hpp"
+#include "cornfusion/runtime/loader.hpp"
+#include "cornfusion/runtime/registry.hpp"
+#include "rosgraph_msgs/msg/Clock.h"
+#include "sensor_msgs/msg/CameraInfo.h"
+#include "sensor_msgs/msg/Image.h"
+#include "sensor_msgs/msg/Imu.h"
+#include "sensor_msgs/msg/PointCloud2.h"
+#include "tf2_msgs/msg/TFMessage.h"
+
+namespace {
+
+using cornfusion::runtime::ComponentContext;
+using cornfusion::runtime::ComponentOptions;
+using cornfusion::runtime::Container;
+using cornfusion::runtime::ContainerOptions;
+using cornfusion::runtime::ParamValues;
+using cornfusion::runtime::Qos;
+
+template <typename T>
+using Msgs = std::vector<std::shared_ptr<const T>>;
+
+/// What a Sink received, per topic.
+struct Recorded {
+  std::mutex mutex;
+  Msgs<rosgraph_msgs::msg::Clock> clock;
+  Msgs<sensor_msgs::msg::Image> color, depth, instance;
+  Msgs<sensor_msgs::msg::CameraInfo> info;
+  Msgs<sensor_msgs::msg::PointCloud2> lidar;
+  Msgs<sensor_msgs::msg::Imu> imu;
+  Msgs<tf2_msgs::msg::TFMessage> tf_static;
+  Msgs<corn_msgs::msg::GroundTruth> pose;
+
+  template <typename T>
+  std::size_t size(const Msgs<T>& v) {
+    std::lock_guard<std::mutex> lock(mutex);
+    return v.size();
+  }
+};
+
+/// Records every message of the simulator's topics (queues deep enough to lose nothing).
+class Sink : public cornfusion::runtime::Component {
+ public:
+  Sink(const ComponentContext& ctx, std::shared_ptr<Recorded> rec, bool only_tf_static)
+      : Component(ctx), rec_(std::move(rec)) {
+    subscribe_into("/tf_static", Qos::latched(), rec_->tf_static);
+    if (only_tf_static) return;
+    Qos stream = Qos::sensor_data();
+    stream.depth = 100000;
+    Qos reliable = Qos::reliable();
+    reliable.depth = 100000;
+    subscribe_into("/clock", reliable, rec_->clock);
+    subscribe_into("/camera/color/image_raw", stream, rec_->color);
+    subscribe_into("/camera/aligned_depth_to_color/image_raw", stream, rec_->depth);
+    subscribe_into("/camera/color/camera_info", stream, rec_->info);
+    subscribe_into("/lidar/points", stream, rec_->lidar);
+    subscribe_into("/imu/data", stream, rec_->imu);
+    subscribe_into("/ground_truth/instance_image", stream, rec_->instance);
+    subscribe_into("/ground_truth/pose", reliable, rec_->pose);
+  }
+
+ private:
+  template <typename T>
+  void subscribe_into(const std::string& topic, const Qos& qos, Msgs<T>& into) {
+    subscribe<T>(topic, qos, [this, &into](std::shared_ptr<const T> m) {
+      std::lock_guard<std::mutex> lock(rec_->mutex);
+      into.push_back(std::move(m));
+    });
+  }
+  std::shared_ptr<Recorded> rec_;
+};
+
+constexpr const char* kClass = "cornfusion::sim::FieldSimulator";
+// A small field, a small camera, a coarse LiDAR: 0.3 s of sim time = 10 camera frames (t = 0 .. 0.3 s),
+// 3 sweeps (ending at 0.1, 0.2, 0.3 s), 61 IMU samples (t = 0 .. 0.3 s).
+constexpr std::size_t kFrames = 10, kSweeps = 3, kImu = 61;
+
+ParamValues small_sim(int64_t seed) {
+  return ParamValues{{"seed", seed},
+                     {"free_running", true},
+                     {"duration_s", 0.3},
+                     {"start_delay_s", 0.1},
+                     {"camera_width", int64_t{160}},
+                     {"camera_height", int64_t{120}},
+                     {"rows_per_side", int64_t{1}},
+                     {"plants_per_row", int64_t{6}},
+                     {"lidar_horizontal_resolution_deg", 1.0}};
+}
+
+ContainerOptions container_options() {
+  ContainerOptions o;
+  o.dds.enabled = false;
+  o.use_sim_time = true;
+  o.diagnostics_period_s = 0.0;
+  return o;
+}
+
+class SimComponentTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    cornfusion::runtime::load_component_libraries({std::string(CORNFUSION_BINARY_DIR) + "/lib/components"});
+  }
+  void SetUp() override {
+    ASSERT_NE(cornfusion::runtime::ComponentRegistry::instance().find(kClass), nullptr)
+        << "libcornfusion_sim_components.so not found in " << CORNFUSION_BINARY_DIR << "/lib/components";
+  }
+
+  static bool finished(const cornfusion::runtime::Component& sim) {
+    const auto c = sim.counters();
+    return c.count("finished") > 0 || c.count("errors") > 0;
+  }
+
+  /// Runs the small simulation to its end and returns everything the sink got.
+  static std::shared_ptr<Recorded> run(ParamValues params) {
+    auto rec = std::make_shared<Recorded>();
+    Container c(container_options());
+    c.add_factory([rec](const ComponentContext& ctx) { return std::make_unique<Sink>(ctx, rec, false); },
+                  ComponentOptions{"sink", "/", {}, {}, {}, {}, false});
+    ComponentOptions so;
+    so.name = "simulator";
+    so.parameters = std::move(params);
+    auto& sim = c.add(kClass, so);
+    c.start();
+    EXPECT_TRUE(Container::wait_for([&] { return finished(sim); }, std::chrono::seconds(60)));
+    EXPECT_EQ(sim.counters().count("errors"), 0u);
+    EXPECT_TRUE(Container::wait_for(
+        [&] { return rec->size(rec->color) == kFrames && rec->size(rec->lidar) == kSweeps && rec->size(rec->imu) == kImu &&
+                     rec->size(rec->pose) == kFrames && rec->size(rec->instance) == kFrames; },
+        std::chrono::seconds(20)));
+    c.shutdown(true);
+    return rec;
+  }
+};
+
+int64_t stamp_ns(const std_msgs::msg::Header& h) { return cornfusion::common::to_nanoseconds(h.stamp()); }
+int64_t grid_ns(std::size_t k, double rate_hz) {
+  return static_cast<int64_t>(std::llround(static_cast<double>(k) * 1e9 / rate_hz));
+}
+
+TEST_F(SimComponentTest, PublishesEveryTopicWithConsistentStamps) {
+  const auto rec = run(small_sim(3));
+  ASSERT_EQ(rec->color.size(), kFrames);
+  ASSERT_EQ(rec->depth.size(), kFrames);
+  ASSERT_EQ(rec->info.size(), kFrames);
+  ASSERT_EQ(rec->instance.size(), kFrames);
+  ASSERT_EQ(rec->pose.size(), kFrames);
+  ASSERT_EQ(rec->lidar.size(), kSweeps);
+  ASSERT_EQ(rec->imu.size(), kImu);
+  ASSERT_EQ(rec->tf_static.size(), 1u);
+
+  // /clock: strictly increasing, from the first event (0) to the end (0.3 s).
+  ASSERT_FALSE(rec->clock.empty());
+  EXPECT_EQ(cornfusion::common::to_nanoseconds(rec->clock.front()->clock()), 0);
+  EXPECT_EQ(cornfusion::common::to_nanoseconds(rec->clock.back()->clock()), 300'000'000);
+  for (std::size_t i = 1; i < rec->clock.size(); ++i) {
+    EXPECT_LT(cornfusion::common::to_nanoseconds(rec->clock[i - 1]->clock()),
+              cornfusion::common::to_nanoseconds(rec->clock[i]->clock()));
+  }
+
+  // Camera frame k: colour, depth, camera info, instance image and true pose share the stamp k / 30 s.
+  for (std::size_t k = 0; k < kFrames; ++k) {
+    const int64_t t = grid_ns(k, 30.0);
+    const auto& color = *rec->color[k];
+    EXPECT_EQ(stamp_ns(color.header()), t) << k;
+    EXPECT_EQ(stamp_ns(rec->depth[k]->header()), t) << k;
+    EXPECT_EQ(stamp_ns(rec->info[k]->header()), t) << k;
+    EXPECT_EQ(stamp_ns(rec->instance[k]->header()), t) << k;
+    EXPECT_EQ(stamp_ns(rec->pose[k]->header()), t) << k;
+    EXPECT_EQ(color.header().frame_id(), "camera_color_optical_frame");
+    EXPECT_EQ(rec->depth[k]->header().frame_id(), "camera_color_optical_frame");
+    EXPECT_EQ(color.encoding(), "rgb8");
+    EXPECT_EQ(rec->depth[k]->encoding(), "16UC1");
+    EXPECT_EQ(rec->instance[k]->encoding(), "32SC1");
+    EXPECT_EQ(color.width(), 160u);
+    EXPECT_EQ(color.height(), 120u);
+    EXPECT_EQ(rec->depth[k]->width(), 160u);
+    EXPECT_EQ(rec->instance[k]->data().size(), 160u * 120u * 4u);
+    EXPECT_EQ(rec->info[k]->width(), 160u);
+    EXPECT_EQ(rec->info[k]->height(), 120u);
+    EXPECT_GT(rec->info[k]->k()[0], 0.0);
+  }
+  // The robot moves forward (0.1 m/s) along +x.
+  EXPECT_GT(rec->pose.back()->robot_pose().position().x(), rec->pose.front()->robot_pose().position().x() + 0.02);
+  // Depth and instance images see something: valid depths, non-zero ids.
+  {
+    const auto& d = rec->depth.front()->data();
+    std::size_t valid = 0;
+    for (std::size_t i = 0; i + 1 < d.size(); i += 2) valid += (d[i] | d[i + 1]) != 0;
+    EXPECT_GT(valid, d.size() / 2 / 4);
+    const auto& ids = rec->instance.front()->data();
+    std::size_t nonzero = 0;
+    for (std::size_t i = 0; i + 3 < ids.size(); i += 4) nonzero += (ids[i] | ids[i + 1] | ids[i + 2] | ids[i + 3]) != 0;
+    EXPECT_GT(nonzero, ids.size() / 4 / 4);
+  }
+
+  // LiDAR sweep k: stamp = sweep start k / 10 s, lidar_link, the six ROS driver fields.
+  for (std::size_t k = 0; k < kSweeps; ++k) {
+    const auto& cloud = *rec->lidar[k];
+    EXPECT_EQ(stamp_ns(cloud.header()), grid_ns(k, 10.0));
+    EXPECT_EQ(cloud.header().frame_id(), "lidar_link");
+    EXPECT_GT(cloud.width(), 300u);  // a small field: most beams see the sky
+    std::vector<std::string> names;
+    for (const auto& f : cloud.fields()) names.push_back(f.name());
+    EXPECT_EQ(names, (std::vector<std::string>{"x", "y", "z", "intensity", "ring", "time"}));
+    EXPECT_EQ(cloud.fields()[4].datatype(), sensor_msgs::msg::PointField_Constants::UINT16);
+  }
+
+  // IMU sample k at k / 200 s, imu_link, gravity on +z (the robot is nearly level).
+  for (std::size_t k = 0; k < kImu; ++k) {
+    EXPECT_EQ(stamp_ns(rec->imu[k]->header()), grid_ns(k, 200.0));
+    EXPECT_EQ(rec->imu[k]->header().frame_id(), "imu_link");
+    EXPECT_NEAR(rec->imu[k]->linear_acceleration().z(), 9.80665, 0.5);
+    EXPECT_EQ(rec->imu[k]->orientation_covariance()[0], -1.0);
+  }
+
+  // /tf_static: the three sensor frames under base_link.
+  const auto& tf = *rec->tf_static.front();
+  ASSERT_EQ(tf.transforms().size(), 3u);
+  std::vector<std::string> children;
+  for (const auto& t : tf.transforms()) {
+    EXPECT_EQ(t.header().frame_id(), "base_link");
+    children.push_back(t.child_frame_id());
+  }
+  EXPECT_EQ(children, (std::vector<std::string>{"lidar_link", "camera_color_optical_frame", "imu_link"}));
+}
+
+template <typename T>
+void expect_identical(const Msgs<T>& a, const Msgs<T>& b, const char* what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(*a[i] == *b[i]) << what << " #" << i;
+}
+
+template <typename T>
+std::size_t count_different(const Msgs<T>& a, const Msgs<T>& b) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) n += !(*a[i] == *b[i]);
+  return n;
+}
+
+TEST_F(SimComponentTest, SameSeedGivesBitIdenticalMessagesOtherSeedsDiffer) {
+  const auto a = run(small_sim(7));
+  const auto b = run(small_sim(7));
+  expect_identical(a->color, b->color, "colour");
+  expect_identical(a->depth, b->depth, "depth");
+  expect_identical(a->info, b->info, "camera info");
+  expect_identical(a->instance, b->instance, "instance image");
+  expect_identical(a->pose, b->pose, "true pose");
+  expect_identical(a->lidar, b->lidar, "lidar");
+  expect_identical(a->imu, b->imu, "imu");
+  expect_identical(a->tf_static, b->tf_static, "tf_static");
+  expect_identical(a->clock, b->clock, "clock");
+
+  const auto c = run(small_sim(8));
+  EXPECT_EQ(count_different(a->color, c->color), kFrames);
+  EXPECT_EQ(count_different(a->depth, c->depth), kFrames);
+  EXPECT_EQ(count_different(a->instance, c->instance), kFrames);  // another field
+  EXPECT_EQ(count_different(a->lidar, c->lidar), kSweeps);
+  EXPECT_EQ(count_different(a->imu, c->imu), kImu);
+  EXPECT_GT(count_different(a->pose, c->pose), 0u);  // another wobble (frame 0 is at the start pose)
+}
+
+TEST_F(SimComponentTest, TfStaticReachesALateSubscriberAndPacingFollowsWallTime) {
+  auto params = small_sim(5);
+  for (auto& [name, value] : params) {
+    if (name == "free_running") value = false;
+    if (name == "duration_s") value = 0.2;
+  }
+  Container c(container_options());
+  ComponentOptions so;
+  so.name = "simulator";
+  so.parameters = params;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto& sim = c.add(kClass, so);
+  c.start();
+  ASSERT_TRUE(Container::wait_for([&] { return finished(sim); }, std::chrono::seconds(60)));
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_GE(wall_s, 0.1 + 0.2);  // start delay + 0.2 s of sim time at real time
+  EXPECT_EQ(c.clock().now(), 200'000'000);  // the graph runs on the simulator's /clock
+
+  auto rec = std::make_shared<Recorded>();
+  c.add_factory([rec](const ComponentContext& ctx) { return std::make_unique<Sink>(ctx, rec, true); },
+                ComponentOptions{"late_sink", "/", {}, {}, {}, {}, false});
+  ASSERT_TRUE(Container::wait_for([&] { return rec->size(rec->tf_static) == 1; }, std::chrono::seconds(10)));
+  EXPECT_EQ(rec->tf_static.front()->transforms().size(), 3u);
+  c.shutdown(false);
+}
+
+}  // namespace
