@@ -117,11 +117,14 @@ Stats ours_in_process(std::size_t bytes, int n) {
   }, b);
   c.start();
   const Cloud proto = make_cloud(bytes);
+  // All samples exist before timing and stay alive until the end, so neither copying nor freeing
+  // (munmap of large buffers) falls into a measurement.
+  std::vector<std::shared_ptr<Cloud>> pool;
+  for (int i = 0; i < n; ++i) pool.push_back(std::make_shared<Cloud>(proto));
   std::vector<double> lat;
   for (int i = 0; i < n; ++i) {
-    auto m = std::make_shared<Cloud>(proto);
-    stamp(*m, i);
-    ping.pub.publish(std::move(m));
+    stamp(*pool[static_cast<std::size_t>(i)], i);
+    ping.pub.publish(pool[static_cast<std::size_t>(i)]);
     box.wait_count(i + 1, std::chrono::seconds(5));
     lat.push_back(static_cast<double>(box.last_latency_ns) / 1e3);
   }
@@ -146,26 +149,26 @@ Stats ping_pong(std::size_t bytes, int n, Mailbox& box, Send send, Ready ready) 
   const Cloud proto = make_cloud(bytes);
   // Warm up until the first pong arrives (the pong path is matched too).
   for (int tries = 0; box.received == 0 && tries < 200; ++tries) {
-    Cloud m = proto;
-    stamp(m, -1);
+    auto m = std::make_shared<Cloud>(proto);
+    stamp(*m, -1);
     send(m);
     box.wait_count(1, std::chrono::milliseconds(100));
   }
+  std::vector<std::shared_ptr<Cloud>> pool;  // prepared before timing, freed after
+  for (int i = 0; i < n; ++i) pool.push_back(std::make_shared<Cloud>(proto));
   std::vector<double> lat;
   for (int i = 0; i < n; ++i) {
     const int want = box.received + 1;
-    Cloud m = proto;
-    stamp(m, i);
-    send(m);
+    stamp(*pool[static_cast<std::size_t>(i)], i);
+    send(pool[static_cast<std::size_t>(i)]);
     if (!box.wait_count(want, std::chrono::seconds(5))) break;
     lat.push_back(static_cast<double>(box.last_latency_ns) / 2e3);  // one way = half the round trip
   }
   const int before = box.received;
   const auto t0 = Clock::now();
   for (int i = 0; i < n; ++i) {
-    Cloud m = proto;
-    stamp(m, i);
-    send(m);
+    stamp(*pool[static_cast<std::size_t>(i)], i);
+    send(pool[static_cast<std::size_t>(i)]);
   }
   box.wait_count(before + n, std::chrono::seconds(30));
   const double s = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -185,7 +188,7 @@ Stats ours_inter_process(const std::string& peer, std::size_t bytes, int n, uint
   }, b);
   c.start();
   const Stats s = ping_pong(
-      bytes, n, box, [&](const Cloud& m) { ping.pub.publish(std::make_shared<const Cloud>(m)); },
+      bytes, n, box, [&](const std::shared_ptr<Cloud>& m) { ping.pub.publish(m); },
       [&] { return c.remote_readers("/bench/ping") >= 1; });
   c.shutdown(false);
   echo.signal(SIGTERM);
@@ -198,7 +201,8 @@ Stats raw_fast_dds(const std::string& peer, std::size_t bytes, int n, uint32_t d
   Mailbox box;
   cornfusion::bench::RawEndpoint e(domain, "rt/bench/ping", "rt/bench/pong",
                                    [&](const Cloud& m) { box.put(now_ns() - stamp_ns(m)); });
-  const Stats s = ping_pong(bytes, n, box, [&](const Cloud& m) { e.write(m); }, [&] { return e.matched_readers() >= 1; });
+  const Stats s = ping_pong(bytes, n, box, [&](const std::shared_ptr<Cloud>& m) { e.write(*m); },
+                            [&] { return e.matched_readers() >= 1; });
   echo.signal(SIGTERM);
   echo.wait_exit(std::chrono::seconds(10));
   return s;
