@@ -64,6 +64,28 @@ bool is_override(const std::string& word) {
   return sep != std::string::npos && sep > 0;
 }
 
+LaunchArgs parse_launch_args(Args& args, const std::function<bool(const std::string&)>& own_option) {
+  LaunchArgs out;
+  while (!args.done()) {
+    const std::string a = args.next();
+    if (a == "--process") {
+      out.processes.push_back(args.value(a));
+    } else if (own_option(a)) {
+      continue;
+    } else if (is_option(a)) {
+      throw UsageError("unknown option '" + a + "'");
+    } else if (is_override(a)) {
+      out.overrides.push_back(a);
+    } else if (out.file.empty()) {
+      out.file = a;
+    } else {
+      throw UsageError("one launch file, not '" + out.file + "' and '" + a + "'");
+    }
+  }
+  if (out.file.empty()) throw UsageError("which launch file?");
+  return out;
+}
+
 bool DdsFlags::take(const std::string& flag, Args& args) {
   if (flag == "--domain") {
     options.domain_id = static_cast<uint32_t>(args.integer(flag, 0, 232));

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -58,6 +59,18 @@ struct DdsFlags {
   /// @throws UsageError for contradictory flags (peers without --peer).
   runtime::DdsOptions finish() const;
 };
+
+/// The command line of the commands that take a launch file: FILE, name:=value overrides and
+/// --process NAME (repeatable).
+struct LaunchArgs {
+  std::string file;
+  std::vector<std::string> overrides;
+  std::vector<std::string> processes;
+};
+/// Parses the rest of `args`; `own_option(word)` consumes a command's own options (and their
+/// values) and returns false for words it does not know.
+/// @throws UsageError for an unknown option, a second file, or no file.
+LaunchArgs parse_launch_args(Args& args, const std::function<bool(const std::string&)>& own_option);
 
 /// Loads every component library on component_search_path(); problems are printed as warnings.
 void load_components();

@@ -12,28 +12,12 @@
 namespace cornfusion::tools {
 
 int cmd_graph(Args& args) {
-  std::string file;
-  std::vector<std::string> overrides;
-  std::vector<std::string> processes;
-  while (!args.done()) {
-    const std::string a = args.next();
-    if (a == "--process") {
-      processes.push_back(args.value(a));
-    } else if (is_option(a)) {
-      throw UsageError("unknown option '" + a + "'");
-    } else if (is_override(a)) {
-      overrides.push_back(a);
-    } else if (file.empty()) {
-      file = a;
-    } else {
-      throw UsageError("one launch file, not '" + file + "' and '" + a + "'");
-    }
-  }
-  if (file.empty()) throw UsageError("which launch file?");
+  const LaunchArgs la = parse_launch_args(args, [](const std::string&) { return false; });
+  const std::string& file = la.file;
   load_components();
-  const auto launch = load_launch(file, overrides);
+  const auto launch = load_launch(file, la.overrides);
   if (!launch) return kExitUsage;
-  const auto selected = select_processes(*launch, processes);
+  const auto selected = select_processes(*launch, la.processes);
 
   runtime::ContainerOptions options = merged_options(selected);
   options.dds.enabled = false;

@@ -54,18 +54,12 @@ std::string self_executable() {
 }  // namespace
 
 int cmd_launch(Args& args) {
-  std::string file;
-  std::vector<std::string> overrides;
-  std::vector<std::string> processes;
   bool single = false;
   bool strict = false;
   runtime::LauncherOptions options;
-  while (!args.done()) {
-    const std::string a = args.next();
+  const LaunchArgs la = parse_launch_args(args, [&](const std::string& a) {
     if (a == "--single-process") {
       single = true;
-    } else if (a == "--process") {
-      processes.push_back(args.value(a));
     } else if (a == "--strict-graph") {
       strict = true;
     } else if (a == "--duration") {
@@ -73,22 +67,18 @@ int cmd_launch(Args& args) {
       if (options.duration_s <= 0.0) throw UsageError("--duration needs a number of seconds > 0");
     } else if (a == "--stop-timeout") {
       options.stop_timeout_s = args.seconds(a);
-    } else if (is_option(a)) {
-      throw UsageError("unknown option '" + a + "'");
-    } else if (is_override(a)) {
-      overrides.push_back(a);
-    } else if (file.empty()) {
-      file = a;
     } else {
-      throw UsageError("one launch file, not '" + file + "' and '" + a + "'");
+      return false;
     }
-  }
-  if (file.empty()) throw UsageError("which launch file?");
+    return true;
+  });
+  const std::string& file = la.file;
+  const std::vector<std::string>& overrides = la.overrides;
 
   load_components();
   const auto launch = load_launch(file, overrides);
   if (!launch) return kExitUsage;
-  const std::vector<const runtime::LaunchProcess*> selected = select_processes(*launch, processes);
+  const std::vector<const runtime::LaunchProcess*> selected = select_processes(*launch, la.processes);
 
   const std::string exe = self_executable();
   const auto container_argv = [&](const std::vector<const runtime::LaunchProcess*>& ps) {
@@ -138,31 +128,21 @@ int cmd_launch(Args& args) {
 int cmd_container(Args& args) {
   // Handlers first: a stop signal during start-up ends the process cleanly, not by default action.
   install_stop_handlers(&stop_container);
-  std::string file;
-  std::vector<std::string> overrides;
-  std::vector<std::string> processes;
   bool strict = false;
   double discovery_wait_s = 2.0;
-  while (!args.done()) {
-    const std::string a = args.next();
-    if (a == "--process") {
-      processes.push_back(args.value(a));
-    } else if (a == "--strict-graph") {
+  const LaunchArgs la = parse_launch_args(args, [&](const std::string& a) {
+    if (a == "--strict-graph") {
       strict = true;
     } else if (a == "--discovery-wait") {
       discovery_wait_s = args.seconds(a);
-    } else if (is_option(a)) {
-      throw UsageError("unknown option '" + a + "'");
-    } else if (is_override(a)) {
-      overrides.push_back(a);
-    } else if (file.empty()) {
-      file = a;
     } else {
-      throw UsageError("one launch file, not '" + file + "' and '" + a + "'");
+      return false;
     }
-  }
-  if (file.empty()) throw UsageError("which launch file?");
-
+    return true;
+  });
+  const std::string& file = la.file;
+  const std::vector<std::string>& overrides = la.overrides;
+  const std::vector<std::string>& processes = la.processes;
   load_components();
   const auto launch = load_launch(file, overrides);
   if (!launch) return kExitUsage;
