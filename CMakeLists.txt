@@ -17,6 +17,9 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+# Installed layout mirrors the build tree: bin/corn, lib/*.so, lib/components/*.so (the loader's
+# search path is <exe>/../lib/components in both).
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../lib;$ORIGIN/..")
 
 # ccache with paths relative to the source tree, so that clones in other folders (CI's fresh clone)
 # hit the same cache entries.

@@ -21,6 +21,7 @@ function(cornfusion_library name)
   cmake_parse_arguments(ARG "SHARED" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
   if(ARG_SHARED)
     add_library(${name} SHARED ${ARG_SOURCES})
+    install(TARGETS ${name} LIBRARY DESTINATION lib)
   else()
     add_library(${name} ${ARG_SOURCES})
   endif()
@@ -28,14 +29,18 @@ function(cornfusion_library name)
   target_link_libraries(${name} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS} cornfusion_warnings)
 endfunction()
 
-# cornfusion_component(NAME SOURCES ... [DEPS ...])
+# cornfusion_component(NAME [TEST] SOURCES ... [DEPS ...])
 #   A component library: a shared module the container loads with dlopen. Its sources hold the
 #   CORNFUSION_REGISTER_COMPONENT(...) lines; DEPS are the algorithm libraries it wraps.
+#   TEST: a module for the test suite only (built into lib/components, never installed).
 function(cornfusion_component name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "TEST" "" "SOURCES;DEPS" ${ARGN})
   add_library(${name} SHARED ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE cornfusion_runtime ${ARG_DEPS} cornfusion_warnings)
   set_target_properties(${name} PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib/components)
+  if(NOT ARG_TEST)
+    install(TARGETS ${name} LIBRARY DESTINATION lib/components)
+  endif()
   set_property(GLOBAL APPEND PROPERTY CORNFUSION_COMPONENT_TARGETS ${name})
 endfunction()
 

@@ -51,6 +51,7 @@ add_library(cornfusion_msgs SHARED ${msg_sources})
 target_include_directories(cornfusion_msgs SYSTEM PUBLIC $<BUILD_INTERFACE:${CORNFUSION_GEN_DIR}>)
 target_link_libraries(cornfusion_msgs PUBLIC fastrtps fastcdr)
 target_compile_options(cornfusion_msgs PRIVATE -w)   # generated code: not ours to warn about
+install(TARGETS cornfusion_msgs LIBRARY DESTINATION lib)
 
 # Type information for the runtime: for every message T, cornfusion::runtime::type_info<T>() gives
 # its ROS and DDS names and a factory of its Fast DDS type support, so component code never sees

@@ -25,4 +25,5 @@ target_link_libraries(cornfusion_cli PUBLIC cornfusion_runtime cornfusion_msgs
                       PRIVATE cornfusion_common cornfusion_warnings)
 
 add_executable(corn corn.cpp)
+install(TARGETS corn RUNTIME DESTINATION bin)
 target_link_libraries(corn PRIVATE cornfusion_cli cornfusion_warnings)
