@@ -103,7 +103,7 @@ std::string join_types(const std::vector<std::string>& types) {
 
 int topic_list(Args& args) {
   DdsFlags dds;
-  double wait_s = 2.0;
+  double wait_s = 4.0;
   while (!args.done()) {
     const std::string a = args.next();
     if (dds.take(a, args)) continue;
@@ -115,7 +115,7 @@ int topic_list(Args& args) {
   }
   const runtime::DdsOptions options = dds.finish();
   const auto c = join(options);
-  const auto eps = discover(*c, wait_s, 0.5, [](const auto& e) { return !e.empty(); });
+  const auto eps = discover(*c, wait_s, 1.5, [](const auto& e) { return !e.empty(); });
   const auto topics = summarize_topics(eps);
   if (topics.empty()) {
     std::cerr << "corn topic list: no topics seen on domain " << options.domain_id << " within " << wait_s << " s\n";
