@@ -23,6 +23,17 @@ constexpr std::array<float, 3> kSkyRadiance{0.55f, 0.70f, 0.95f};
 constexpr uint8_t kClassLeaf = 1;
 constexpr uint8_t kClassStalk = 2;
 
+// Rays are cast in bands of this many rows (small buffers that stay in cache), each band in 4 x 4
+// pixel tiles.
+constexpr int kBandRows = 16;
+constexpr int kTile = 4;
+
+/// floor() for the texture lattice (|x| well below 2^31): a truncation and a compare, no libm call.
+inline int32_t floor_to_int(float x) {
+  const auto i = static_cast<int32_t>(x);
+  return static_cast<float>(i) > x ? i - 1 : i;
+}
+
 // Value noise in [-1, 1] on a lattice of `cell_m`, bilinearly interpolated with a smoothstep: a
 // texture fixed to the world, so the same patch of soil looks the same from frame to frame. The
 // lattice values come from a 256 x 256 table (period 256 cells; the two octaves' periods differ).
@@ -36,20 +47,21 @@ const std::array<int8_t, 256 * 256>& lattice_table() {
 }
 
 /// @param inv_cell 1 / cell size in 1/m.
-float value_noise(const std::array<int8_t, 256 * 256>& t, float x_m, float y_m, float inv_cell, uint32_t salt) {
+inline float value_noise(const std::array<int8_t, 256 * 256>& t, float x_m, float y_m, float inv_cell, uint32_t salt) {
   const float gx = x_m * inv_cell;
   const float gy = y_m * inv_cell;
-  const float fx = std::floor(gx);
-  const float fy = std::floor(gy);
-  const auto ix = static_cast<uint32_t>(static_cast<int32_t>(fx)) + salt;
-  const auto iy = static_cast<uint32_t>(static_cast<int32_t>(fy)) + 3u * salt;
-  const float tx = gx - fx;
-  const float ty = gy - fy;
-  auto at = [&t](uint32_t a, uint32_t b) { return static_cast<float>(t[((b & 255u) << 8) | (a & 255u)]); };
-  const float v00 = at(ix, iy);
-  const float v10 = at(ix + 1, iy);
-  const float v01 = at(ix, iy + 1);
-  const float v11 = at(ix + 1, iy + 1);
+  const int32_t fxi = floor_to_int(gx);
+  const int32_t fyi = floor_to_int(gy);
+  const auto ix = static_cast<uint32_t>(fxi) + salt;
+  const auto iy = static_cast<uint32_t>(fyi) + 3u * salt;
+  const float tx = gx - static_cast<float>(fxi);
+  const float ty = gy - static_cast<float>(fyi);
+  const uint32_t a0 = ix & 255u, a1 = (ix + 1u) & 255u;
+  const uint32_t b0 = (iy & 255u) << 8, b1 = ((iy + 1u) & 255u) << 8;
+  const auto v00 = static_cast<float>(t[b0 | a0]);
+  const auto v10 = static_cast<float>(t[b0 | a1]);
+  const auto v01 = static_cast<float>(t[b1 | a0]);
+  const auto v11 = static_cast<float>(t[b1 | a1]);
   const float sx = tx * tx * (3.0f - 2.0f * tx);
   const float sy = ty * ty * (3.0f - 2.0f * ty);
   constexpr float kScale = 1.0f / 127.0f;
@@ -70,7 +82,7 @@ const std::array<uint8_t, 4096>& srgb_table() {
   return table;
 }
 
-float srgb_encode(const std::array<uint8_t, 4096>& table, float linear) {
+inline float srgb_encode(const std::array<uint8_t, 4096>& table, float linear) {
   const float c = std::clamp(linear, 0.0f, 1.0f);
   return static_cast<float>(table[static_cast<std::size_t>(static_cast<int>(c * 4095.0f + 0.5f))]);
 }
@@ -125,7 +137,8 @@ void validate(const CameraParams& p) {
   detail::require_positive(kCam, "max_ray_range_m", p.max_ray_range_m);
 }
 
-double depth_noise_sigma_m(const DepthNoiseParams& d, double z_m) {
+namespace {
+inline double sigma_of(const DepthNoiseParams& d, double z_m) {
   if (!(z_m >= d.min_z_m && z_m <= d.max_z_m)) return 0.0;
   double sigma = d.rms_k_per_m * z_m * z_m;
   const double near_end = d.min_z_m + d.near_band_m;
@@ -136,13 +149,14 @@ double depth_noise_sigma_m(const DepthNoiseParams& d, double z_m) {
   return sigma;
 }
 
-namespace {
-double dropout_from_cos(const DepthNoiseParams& d, double z_m, double cos_incidence, double cos_start) {
+inline double dropout_from_cos(const DepthNoiseParams& d, double z_m, double cos_incidence, double cos_start) {
   const double p_range = std::clamp(d.dropout_base + d.dropout_per_m2 * z_m * z_m, 0.0, 1.0);
   const double p_graze = std::clamp(1.0 - cos_incidence / cos_start, 0.0, 1.0);
   return 1.0 - (1.0 - p_range) * (1.0 - p_graze);
 }
 }  // namespace
+
+double depth_noise_sigma_m(const DepthNoiseParams& d, double z_m) { return sigma_of(d, z_m); }
 
 double depth_dropout_probability(const DepthNoiseParams& d, double z_m, double incidence_rad) {
   return dropout_from_cos(d, z_m, std::fabs(std::cos(incidence_rad)), std::cos(detail::deg_to_rad(d.grazing_start_deg)));
@@ -159,6 +173,22 @@ RgbdCamera::RgbdCamera(const CameraParams& params) : params_(params) {
       rays_optical_[i++] = r.normalized().cast<float>();
     }
   }
+  // Cast order: band by band; within a band, 4 x 4 tiles left to right (partial at the edges).
+  const auto Wz = static_cast<uint32_t>(params_.width);
+  cast_pixel_.reserve(rays_optical_.size());
+  for (int v0 = 0; v0 < params_.height; v0 += kBandRows) {
+    const int v1 = std::min(params_.height, v0 + kBandRows);
+    for (int ty = v0; ty < v1; ty += kTile) {
+      for (int tx = 0; tx < params_.width; tx += kTile) {
+        for (int v = ty; v < std::min(v1, ty + kTile); ++v) {
+          for (int u = tx; u < std::min(params_.width, tx + kTile); ++u)
+            cast_pixel_.push_back(static_cast<uint32_t>(v) * Wz + static_cast<uint32_t>(u));
+        }
+      }
+    }
+  }
+  pixel_cast_.resize(cast_pixel_.size());
+  for (std::size_t k = 0; k < cast_pixel_.size(); ++k) pixel_cast_[cast_pixel_[k]] = static_cast<uint32_t>(k);
 }
 
 RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_world_camera_optical,
@@ -196,17 +226,21 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
   const std::array<uint8_t, 4096>& srgb = srgb_table();
 
   // ---- pass 1, in bands of rows (small buffers that stay in cache): primary rays, shadow rays,
-  // ground-truth images, colour.
-  constexpr int kBandRows = 16;
+  // ground-truth images, colour. The band's buffers (dirs, hits, visibility) are in cast order
+  // (tiles); the images are filled in pixel order (which fixes the order of the per-pixel draws).
   const std::size_t band = static_cast<std::size_t>(kBandRows) * Wz;
   std::vector<Eigen::Vector3f> origins(band, origin), dirs(band), so(band), sd(band, sun);
-  std::vector<RayHit> hits(band), sh(band);
+  std::vector<RayHit> hits(band);
+  std::vector<uint8_t> blocked(band);
   std::vector<uint32_t> shadow_index(band);
   std::vector<float> visibility(band);
   for (int v0 = 0; v0 < H; v0 += kBandRows) {
     const std::size_t i0 = static_cast<std::size_t>(v0) * Wz;
     const std::size_t m = static_cast<std::size_t>(std::min(kBandRows, H - v0)) * Wz;
-    for (std::size_t j = 0; j < m; ++j) dirs[j] = R * rays_optical_[i0 + j];
+    const uint32_t* order = cast_pixel_.data() + i0;
+    const uint32_t* inverse = pixel_cast_.data() + i0;
+    const auto i0u = static_cast<uint32_t>(i0);
+    for (std::size_t k = 0; k < m; ++k) dirs[k] = R * rays_optical_[order[k]];
     scene.cast(origins.data(), dirs.data(), m, static_cast<float>(params_.max_ray_range_m), hits.data());
 
     std::fill(visibility.begin(), visibility.begin() + static_cast<std::ptrdiff_t>(m), 1.0f);
@@ -222,8 +256,8 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
         so[ns] = origin + dirs[j] * h.distance_m + h.normal_world * (side * eps) + sun * eps;
         shadow_index[ns++] = static_cast<uint32_t>(j);
       }
-      if (ns > 0) scene.cast(so.data(), sd.data(), ns, 1000.0f, sh.data());
-      for (std::size_t k = 0; k < ns; ++k) visibility[shadow_index[k]] = sh[k].hit ? 0.0f : 1.0f;
+      if (ns > 0) scene.occluded(so.data(), sd.data(), ns, 1000.0f, blocked.data());
+      for (std::size_t k = 0; k < ns; ++k) visibility[shadow_index[k]] = blocked[k] != 0 ? 0.0f : 1.0f;
     }
 
     auto* id_row = f.instance_id.ptr<int32_t>(v0);
@@ -231,7 +265,9 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
     auto* z_row = f.true_depth_m.ptr<float>(v0);
     auto* rgb_row = f.rgb8.ptr<uint8_t>(v0);
     for (std::size_t j = 0; j < m; ++j) {
-      const RayHit& h = hits[j];
+      const std::size_t k = inverse[j] - i0u;
+      const RayHit& h = hits[k];
+      const Eigen::Vector3f& dir = dirs[k];
       std::array<float, 3> L{};
       if (!h.hit) {
         z_row[j] = 0.0f;
@@ -242,7 +278,7 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
         z_row[j] = h.distance_m * rays_optical_[i0 + j].z();
         id_row[j] = static_cast<int32_t>(h.instance_id);
         cls_row[j] = h.object_class;
-        cos_incidence[i0 + j] = std::fabs(h.normal_world.dot(dirs[j]));
+        cos_incidence[i0 + j] = std::fabs(h.normal_world.dot(dir));
         const bool plant = h.object_class == kClassLeaf || h.object_class == kClassStalk;
         const std::array<float, 3>& albedo = h.object_class == kClassLeaf    ? kLeafAlbedo
                                              : h.object_class == kClassStalk ? kStalkAlbedo
@@ -250,7 +286,7 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
         const float id_var = static_cast<float>(detail::hash_u32(h.instance_id)) * (2.0f / 4294967295.0f) - 1.0f;
         float scale = 1.0f + (plant ? tint : 0.5f * tint) * id_var;
         if (!plant && tex > 0.0f) {
-          const Eigen::Vector3f p = origin + dirs[j] * h.distance_m;
+          const Eigen::Vector3f p = origin + dir * h.distance_m;
           const float t = 0.6f * value_noise(lattice, p.x(), p.y(), 1.0f / 0.015f, 17u) +
                           0.4f * value_noise(lattice, p.x(), p.y(), 1.0f / 0.08f, 91u);
           scale *= 1.0f + tex * t;
@@ -258,9 +294,9 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
         const float cs = h.normal_world.dot(sun);
         float direct = 0.0f;
         if (cs > 0.0f) {
-          direct = sun_e * visibility[j] * cs;
+          direct = sun_e * visibility[k] * cs;
         } else if (h.object_class == kClassLeaf) {
-          direct = sun_e * visibility[j] * transl * (-cs);
+          direct = sun_e * visibility[k] * transl * (-cs);
         }
         const float sky_light = ambient * (0.6f + 0.4f * std::max(0.0f, h.normal_world.z()));
         const float e = exposure * scale * (sky_light + direct);
@@ -281,6 +317,7 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
   auto measurable = [min_z, max_z](float z) { return z > 0.0f && z >= min_z && z <= max_z; };
   const double cos_start = std::cos(detail::deg_to_rad(dp.grazing_start_deg));
   auto* out = f.depth_mm.ptr<uint16_t>(0);
+  const float* normal_table = detail::normal_quantile_table();
   for (int v = 0; v < H; ++v) {
     for (int u = 0; u < W; ++u) {
       const std::size_t i = static_cast<std::size_t>(v) * Wz + static_cast<std::size_t>(u);
@@ -315,7 +352,7 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
         if (detail::uniform01(fast) < dp.edge_dropout_probability) valid = false;
       }
       if (!valid) continue;
-      z_meas += depth_noise_sigma_m(dp, z_meas) * static_cast<double>(detail::table_normal(fast));
+      z_meas += sigma_of(dp, z_meas) * static_cast<double>(normal_table[fast() >> 52]);  // = table_normal
       const double mm = z_meas * 1000.0 + 0.5;
       if (mm >= 1.0 && mm < 65536.0) out[i] = static_cast<uint16_t>(mm);
     }

@@ -224,6 +224,35 @@ struct EmbreeScene::Impl {
       }
     }
   }
+
+  template <int N, typename RayN, typename OccludedN>
+  void occluded_packets(const Eigen::Vector3f* o, const Eigen::Vector3f* d, std::size_t n, float max_range,
+                        uint8_t* blocked, RTCIntersectContext* ctx, OccludedN occluded) const {
+    alignas(64) RayN ray;
+    alignas(64) int valid[N];
+    for (std::size_t base = 0; base < n; base += N) {
+      const std::size_t count = std::min<std::size_t>(N, n - base);
+      for (std::size_t i = 0; i < static_cast<std::size_t>(N); ++i) {
+        const std::size_t r = base + std::min(i, count - 1);
+        valid[i] = i < count ? -1 : 0;
+        ray.org_x[i] = o[r].x();
+        ray.org_y[i] = o[r].y();
+        ray.org_z[i] = o[r].z();
+        ray.dir_x[i] = d[r].x();
+        ray.dir_y[i] = d[r].y();
+        ray.dir_z[i] = d[r].z();
+        ray.tnear[i] = 0.0f;
+        ray.tfar[i] = max_range;
+        ray.time[i] = 0.0f;
+        ray.mask[i] = 0xFFFFFFFFu;
+        ray.id[i] = static_cast<unsigned>(i);
+        ray.flags[i] = 0;
+      }
+      occluded(valid, scene, ctx, &ray);
+      // An occluded ray has tfar set to -inf.
+      for (std::size_t i = 0; i < count; ++i) blocked[base + i] = ray.tfar[i] < 0.0f ? 1 : 0;
+    }
+  }
 };
 
 EmbreeScene::EmbreeScene(const std::vector<TriangleMesh>& meshes, const EmbreeSceneOptions& options)
@@ -328,6 +357,48 @@ void EmbreeScene::cast(const Eigen::Vector3f* origins_world, const Eigen::Vector
     rtcIntersect1(s.scene, &ctx, &rh);
     s.finish(rh.hit.geomID, rh.hit.primID, rh.hit.u, rh.hit.v, rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z, rh.ray.tfar,
              directions_world[i], max_range_m, hits[i]);
+  }
+}
+
+void EmbreeScene::occluded(const Eigen::Vector3f* origins_world, const Eigen::Vector3f* directions_world,
+                           std::size_t n, float max_range_m, uint8_t* blocked) const {
+  if (!(max_range_m > 0.0f))
+    throw std::invalid_argument("EmbreeScene::occluded: max_range_m must be > 0, got " + std::to_string(max_range_m));
+  if (n == 0) return;
+  const Impl& s = *impl_;
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = s.options.coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  switch (s.mode) {
+    case TraceMode::kPacket4:
+      s.occluded_packets<4, RTCRay4>(origins_world, directions_world, n, max_range_m, blocked, &ctx, rtcOccluded4);
+      return;
+    case TraceMode::kPacket8:
+      s.occluded_packets<8, RTCRay8>(origins_world, directions_world, n, max_range_m, blocked, &ctx, rtcOccluded8);
+      return;
+    case TraceMode::kPacket16:
+      s.occluded_packets<16, RTCRay16>(origins_world, directions_world, n, max_range_m, blocked, &ctx, rtcOccluded16);
+      return;
+    case TraceMode::kAuto:
+    case TraceMode::kSingle:
+      break;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    RTCRay ray;
+    ray.org_x = origins_world[i].x();
+    ray.org_y = origins_world[i].y();
+    ray.org_z = origins_world[i].z();
+    ray.dir_x = directions_world[i].x();
+    ray.dir_y = directions_world[i].y();
+    ray.dir_z = directions_world[i].z();
+    ray.tnear = 0.0f;
+    ray.tfar = max_range_m;
+    ray.time = 0.0f;
+    ray.mask = 0xFFFFFFFFu;
+    ray.id = 0;
+    ray.flags = 0;
+    rtcOccluded1(s.scene, &ctx, &ray);
+    blocked[i] = ray.tfar < 0.0f ? 1 : 0;
   }
 }
 

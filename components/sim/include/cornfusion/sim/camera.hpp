@@ -119,7 +119,8 @@ class RgbdCamera {
 
   /// Renders one frame from the colour optical frame's pose in the world. Takes exactly one draw
   /// from `rng` (seeding the per-pixel generator), so the same rng state gives bit-identical images
-  /// and the rng advances by one per frame. Casts height / 16 batches of rays (plus shadow batches).
+  /// and the rng advances by one per frame. Casts height / 16 batches of rays (plus shadow batches);
+  /// within a batch the rays go in 4 x 4 pixel tiles, so that consecutive rays are coherent.
   /// @throws std::invalid_argument for a bad `light` (zero or non-finite sun direction, negative
   ///         irradiance / ambient / exposure, translucency outside [0, 1]).
   RgbdFrame render(const RayCaster& scene, const Eigen::Isometry3d& T_world_camera_optical,
@@ -129,6 +130,10 @@ class RgbdCamera {
   CameraParams params_;
   PinholeIntrinsics intrinsics_;
   std::vector<Eigen::Vector3f> rays_optical_;  ///< unit, row-major per pixel
+  /// Cast order within each band of rows: 4 x 4 pixel tiles (a 16-ray packet is a square patch).
+  /// cast_pixel_[k] is the pixel (row-major index) of the k-th ray cast; pixel_cast_ is the inverse.
+  std::vector<uint32_t> cast_pixel_;
+  std::vector<uint32_t> pixel_cast_;
 };
 
 /// Convenience: RgbdCamera(params).render(...).

@@ -27,6 +27,21 @@ class RayCaster {
   /// @pre origins, directions and hits point to n elements.
   virtual void cast(const Eigen::Vector3f* origins_world, const Eigen::Vector3f* directions_world, std::size_t n,
                     float max_range_m, RayHit* hits) const = 0;
+
+  /// Whether each of `n` rays hits anything before max_range_m (blocked[i] = 1, else 0): the same
+  /// answer as cast()'s RayHit::hit, but a scene may stop at the first hit and skip the labels
+  /// (shadow rays). The default casts the rays.
+  /// @pre origins, directions and blocked point to n elements.
+  virtual void occluded(const Eigen::Vector3f* origins_world, const Eigen::Vector3f* directions_world, std::size_t n,
+                        float max_range_m, uint8_t* blocked) const {
+    constexpr std::size_t kChunk = 256;
+    RayHit hits[kChunk];
+    for (std::size_t i0 = 0; i0 < n; i0 += kChunk) {
+      const std::size_t m = n - i0 < kChunk ? n - i0 : kChunk;
+      cast(origins_world + i0, directions_world + i0, m, max_range_m, hits);
+      for (std::size_t i = 0; i < m; ++i) blocked[i0 + i] = hits[i].hit ? 1 : 0;
+    }
+  }
 };
 
 }  // namespace cornfusion::sim

@@ -67,6 +67,12 @@ class EmbreeScene final : public RayCaster {
   void cast(const Eigen::Vector3f* origins_world, const Eigen::Vector3f* directions_world, std::size_t n,
             float max_range_m, RayHit* hits) const override;
 
+  /// Occlusion only (Embree's rtcOccluded, in the same packets as cast()): blocked[i] = 1 where cast()
+  /// would report a hit. Much cheaper than cast() for shadow rays.
+  /// @throws std::invalid_argument if max_range_m is not > 0 (NaN included).
+  void occluded(const Eigen::Vector3f* origins_world, const Eigen::Vector3f* directions_world, std::size_t n,
+                float max_range_m, uint8_t* blocked) const override;
+
   /// Replaces the geometry of object `instance_id` by `mesh` (e.g. a leaf whose tip a gripper moved) and
   /// recommits the scene. An empty mesh hides the object; a later update brings it back.
   /// @throws std::invalid_argument if no geometry was built from a mesh of that one instance alone, or if
