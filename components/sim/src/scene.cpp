@@ -311,6 +311,26 @@ EmbreeScene::EmbreeScene(const std::vector<TriangleMesh>& meshes, const EmbreeSc
   s.commit();
 }
 
+namespace {
+/// One Embree ray from `origin` along the unit `direction`, up to `max_range_m`.
+RTCRay single_ray(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction, float max_range_m) {
+  RTCRay ray;
+  ray.org_x = origin.x();
+  ray.org_y = origin.y();
+  ray.org_z = origin.z();
+  ray.dir_x = direction.x();
+  ray.dir_y = direction.y();
+  ray.dir_z = direction.z();
+  ray.tnear = 0.0f;
+  ray.tfar = max_range_m;
+  ray.time = 0.0f;
+  ray.mask = 0xFFFFFFFFu;
+  ray.id = 0;
+  ray.flags = 0;
+  return ray;
+}
+}  // namespace
+
 EmbreeScene::~EmbreeScene() = default;
 EmbreeScene::EmbreeScene(EmbreeScene&&) noexcept = default;
 EmbreeScene& EmbreeScene::operator=(EmbreeScene&&) noexcept = default;
@@ -340,18 +360,7 @@ void EmbreeScene::cast(const Eigen::Vector3f* origins_world, const Eigen::Vector
   }
   for (std::size_t i = 0; i < n; ++i) {
     RTCRayHit rh;
-    rh.ray.org_x = origins_world[i].x();
-    rh.ray.org_y = origins_world[i].y();
-    rh.ray.org_z = origins_world[i].z();
-    rh.ray.dir_x = directions_world[i].x();
-    rh.ray.dir_y = directions_world[i].y();
-    rh.ray.dir_z = directions_world[i].z();
-    rh.ray.tnear = 0.0f;
-    rh.ray.tfar = max_range_m;
-    rh.ray.time = 0.0f;
-    rh.ray.mask = 0xFFFFFFFFu;
-    rh.ray.id = 0;
-    rh.ray.flags = 0;
+    rh.ray = single_ray(origins_world[i], directions_world[i], max_range_m);
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
     rtcIntersect1(s.scene, &ctx, &rh);
@@ -384,19 +393,7 @@ void EmbreeScene::occluded(const Eigen::Vector3f* origins_world, const Eigen::Ve
       break;
   }
   for (std::size_t i = 0; i < n; ++i) {
-    RTCRay ray;
-    ray.org_x = origins_world[i].x();
-    ray.org_y = origins_world[i].y();
-    ray.org_z = origins_world[i].z();
-    ray.dir_x = directions_world[i].x();
-    ray.dir_y = directions_world[i].y();
-    ray.dir_z = directions_world[i].z();
-    ray.tnear = 0.0f;
-    ray.tfar = max_range_m;
-    ray.time = 0.0f;
-    ray.mask = 0xFFFFFFFFu;
-    ray.id = 0;
-    ray.flags = 0;
+    RTCRay ray = single_ray(origins_world[i], directions_world[i], max_range_m);
     rtcOccluded1(s.scene, &ctx, &ray);
     blocked[i] = ray.tfar < 0.0f ? 1 : 0;
   }
