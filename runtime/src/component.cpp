@@ -50,6 +50,11 @@ const Clock& Component::clock() const noexcept { return state_->graph->clock(); 
 const ComponentOptions& Component::options() const noexcept { return state_->options; }
 void Component::count(const std::string& counter, uint64_t n) { state_->count(counter, n); }
 
+void Component::request_process_exit(int exit_code) {
+  logger().info("asks the process to exit (code " + std::to_string(exit_code) + ")");
+  if (state_->graph->on_exit_request) state_->graph->on_exit_request(exit_code);
+}
+
 std::map<std::string, uint64_t> Component::counters() const {
   std::lock_guard<std::mutex> lock(state_->counters_mutex);
   return state_->counters;

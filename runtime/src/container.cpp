@@ -41,7 +41,8 @@ Container::Container(ContainerOptions options) : impl_(std::make_unique<Impl>())
   impl_->options = std::move(options);
   impl_->graph = std::make_unique<detail::Graph>(impl_->options);
   impl_->graph->on_exit_request = [this](int code) {
-    impl_->exit_code.store(code);
+    int none = 0;  // the first non-zero code wins: a clean exit request never hides a failure
+    impl_->exit_code.compare_exchange_strong(none, code);
     request_shutdown();
   };
 }

@@ -519,15 +519,24 @@ class Loader {
     component_names_.emplace(full_name, name_v->at);
 
     std::map<std::string, ParamValue> params;
+    std::map<std::string, ValueOrigin> origins;  // where each value was set, for the cross-field checks
     if (const std::optional<Value> files = value("parameter_files")) {
       std::vector<Value> items = files->kind == Value::Kind::kSequence ? files->items : std::vector<Value>{*files};
-      for (const Value& item : items) read_parameter_file(ctx, item, *cls, params);
+      for (const Value& item : items) read_parameter_file(ctx, item, *cls, params, origins);
     }
     if (const Entry* e = find_entry(fields, "parameters")) {
-      read_parameters(e->value, e->value_at, "parameters", *cls, ctx.subst, params);
+      std::map<std::string, Where> inline_at;
+      read_parameters(e->value, e->value_at, "parameters", *cls, ctx.subst, params, &inline_at);
+      for (const auto& [key, w] : inline_at) origins[key] = ValueOrigin{w, {}};
     }
     for (const ParamDescriptor& d : cls->parameters.params()) {  // declaration order
       if (const auto it = params.find(d.name); it != params.end()) o.parameters.emplace_back(d.name, it->second);
+    }
+    if (auto failure = cls->parameters.first_failure(o.parameters)) {
+      const auto it = origins.find(failure->first);
+      const std::string message = "parameter '" + failure->first + "' of " + cls->name + ": " + failure->second;
+      if (it == origins.end()) fail(at, message + " (with its default value; set it in this component's parameters)");
+      throw LaunchError(it->second.at.file, it->second.at.line, it->second.at.column, message + it->second.note);
     }
 
     if (const Entry* e = find_entry(fields, "remap")) {
@@ -608,8 +617,14 @@ class Loader {
     }
   }
 
+  /// Where a parameter value was set: the place, and for a parameter file the launch file line that read it.
+  struct ValueOrigin {
+    Where at;
+    std::string note;  ///< "" or "\n  read for launch.yaml:line:column"
+  };
+
   void read_parameter_file(Context& ctx, const Value& item, const ComponentClass& cls,
-                           std::map<std::string, ParamValue>& params) {
+                           std::map<std::string, ParamValue>& params, std::map<std::string, ValueOrigin>& origins) {
     const std::string rel = as_string(item, "parameter_files");
     std::string shown;
     if (fs::path(rel).is_absolute()) {
@@ -631,11 +646,14 @@ class Loader {
     if (it == parameter_files_.end()) {
       it = parameter_files_.emplace(key, read_yaml_file(shown, "parameter file")).first;
     }
+    const std::string note = "\n  read for " + location(item.at);
+    std::map<std::string, Where> file_at;
     try {
-      read_parameters(it->second, Where{shown, 1, 1}, "parameter file " + shown, cls, ctx.subst, params);
+      read_parameters(it->second, Where{shown, 1, 1}, "parameter file " + shown, cls, ctx.subst, params, &file_at);
     } catch (const LaunchError& e) {
-      throw LaunchError(e.file(), e.line(), e.column(), e.message() + "\n  read for " + location(item.at));
+      throw LaunchError(e.file(), e.line(), e.column(), e.message() + note);
     }
+    for (const auto& [name, w] : file_at) origins[name] = ValueOrigin{w, note};
   }
 
   // The repository root: the first directory at or above the launch file's that holds config/.

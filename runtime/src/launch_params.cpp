@@ -98,7 +98,8 @@ ParamValue to_param_value(const Value& v, const ParamDescriptor& d, const std::s
 }
 
 void read_parameters(const YAML::Node& node, const Where& at, const std::string& what, const ComponentClass& cls,
-                     const Substituter& subst, std::map<std::string, ParamValue>& values) {
+                     const Substituter& subst, std::map<std::string, ParamValue>& values,
+                     std::map<std::string, Where>* where) {
   for (const Entry& e : map_entries(node, at, what, {})) {
     const ParamDescriptor* d = cls.parameters.find(e.key);
     if (d == nullptr) {
@@ -108,6 +109,7 @@ void read_parameters(const YAML::Node& node, const Where& at, const std::string&
                          "; declared parameters:\n" + schema_text(cls.parameters));
     }
     values[e.key] = to_param_value(read_value(e.value, e.value_at, subst), *d, cls.name);
+    if (where != nullptr) (*where)[e.key] = e.value_at;
   }
 }
 

@@ -23,9 +23,11 @@ ParamValue to_param_value(const Value& v, const ParamDescriptor& d, const std::s
 /// Reads the mapping `node` of `param: value` (a component's `parameters:` or a parameter file)
 /// for class `cls` into `values`, replacing values already there.
 /// @param what  what the mapping is, for messages ("parameters", "parameter file config/x.yaml").
+/// `where` (if given) gets the place of every value read, replacing places already there.
 /// @throws LaunchError: not a mapping, duplicate or undeclared names (the declared ones listed), and
 ///         everything to_param_value() throws.
 void read_parameters(const YAML::Node& node, const Where& at, const std::string& what, const ComponentClass& cls,
-                     const Substituter& subst, std::map<std::string, ParamValue>& values);
+                     const Substituter& subst, std::map<std::string, ParamValue>& values,
+                     std::map<std::string, Where>* where = nullptr);
 
 }  // namespace cornfusion::runtime::launch_detail

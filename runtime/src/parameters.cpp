@@ -1,5 +1,6 @@
 #include "cornfusion/runtime/parameters.hpp"
 
+#include <cmath>
 #include <sstream>
 
 namespace cornfusion::runtime {
@@ -12,11 +13,16 @@ std::string fmt_double(double v) {
   return os.str();
 }
 
+std::string interval(const ParamDescriptor& d) {
+  return std::string(d.min && d.min_exclusive ? "(" : "[") + (d.min ? fmt_double(*d.min) : "-inf") + ", " +
+         (d.max ? fmt_double(*d.max) : "inf") + (d.max && d.max_exclusive ? ")" : "]");
+}
+
 std::string check_number(const ParamDescriptor& d, double v) {
-  if ((d.min && v < *d.min) || (d.max && v > *d.max)) {
-    return "value " + fmt_double(v) + " is outside [" + (d.min ? fmt_double(*d.min) : "-inf") + ", " +
-           (d.max ? fmt_double(*d.max) : "inf") + "]";
-  }
+  if (!std::isfinite(v)) return "value " + fmt_double(v) + " is not a finite number";
+  const bool below = d.min && (d.min_exclusive ? !(v > *d.min) : !(v >= *d.min));
+  const bool above = d.max && (d.max_exclusive ? !(v < *d.max) : !(v <= *d.max));
+  if (below || above) return "value " + fmt_double(v) + " is outside " + interval(d);
   return {};
 }
 
@@ -105,12 +111,17 @@ ParamDescriptor& ParameterSchema::add(ParamDescriptor descriptor) {
   return params_.back();
 }
 
+std::optional<std::pair<std::string, std::string>> ParameterSchema::first_failure(const ParamValues& values) const {
+  for (const ParamCheck& c : checks_) {
+    if (std::string why = c.check(values); !why.empty()) return std::make_pair(c.key, std::move(why));
+  }
+  return std::nullopt;
+}
+
 namespace {
 std::string constraints(const ParamDescriptor& p) {
   std::string c;
-  if (p.min || p.max) {
-    c = "[" + (p.min ? fmt_double(*p.min) : std::string("-inf")) + ", " + (p.max ? fmt_double(*p.max) : std::string("inf")) + "]";
-  }
+  if (p.min || p.max) c = interval(p);
   if (!p.choices.empty()) {
     for (const auto& ch : p.choices) c += (c.empty() ? "" : " | ") + ch;
   }

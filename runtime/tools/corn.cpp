@@ -1,5 +1,10 @@
 // corn: the one command-line tool of cornfusion. See docs/distributed.md and `corn --help`.
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <exception>
+#include <filesystem>
 #include <iostream>
 #include <map>
 #include <string>
@@ -37,11 +42,23 @@ std::string usage(const std::string& command) {
       {"graph",
        "usage: corn graph FILE [name:=value ...] [--process NAME ...]\n"
        "  Prints the launch file's graph as Graphviz dot (corn graph f.yaml | dot -Tsvg > f.svg).\n"},
+      {"sim",
+       "usage: corn sim render SCENARIO [--frame N] [--out DIR] [name:=value ...]\n"
+       "  Renders a simulator scenario's camera frame N and LiDAR sweep to PNGs (corn sim --help).\n"},
   };
   if (const auto it = texts.find(command); it != texts.end()) return it->second;
   std::string all = "usage: corn COMMAND ...\n\ncommands:\n";
   for (const auto& [name, text] : texts) all += "\n" + text;
   return all + "\ncorn COMMAND --help shows one command's usage.\n";
+}
+
+/// `name` in the directory of this executable, or "" if there is no such executable file.
+std::string tool_path(const std::string& name) {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return {};
+  const std::filesystem::path p = self.parent_path() / name;
+  return ::access(p.c_str(), X_OK) == 0 ? p.string() : std::string();
 }
 
 }  // namespace cornfusion::tools
@@ -63,6 +80,18 @@ int main(int argc, char** argv) {
       {"topic", cmd_topic},   {"graph", cmd_graph},
   };
   const auto it = commands.find(command);
+  if (it == commands.end() && command.find('/') == std::string::npos) {
+    // Commands of other parts of the project are their own programs next to this one: corn-<command>.
+    const std::string external = tool_path("corn-" + command);
+    if (!external.empty()) {
+      std::vector<char*> argv2{const_cast<char*>(external.c_str())};
+      for (int i = 2; i < argc; ++i) argv2.push_back(argv[i]);
+      argv2.push_back(nullptr);
+      ::execv(external.c_str(), argv2.data());
+      std::cerr << "corn: cannot run " << external << ": " << std::strerror(errno) << "\n";
+      return kExitFailure;
+    }
+  }
   if (it == commands.end()) {
     std::cerr << "corn: unknown command '" << command << "'\n\n" << usage("");
     return kExitUsage;

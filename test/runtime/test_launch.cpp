@@ -29,6 +29,9 @@ struct ToySourceParams {
   std::vector<std::string> frames = {"base_link"};
   std::string label;
   int count = 3;
+  double min_m = 0.0;
+  double max_m = 1.0;
+  double fov_deg = 90.0;
 
   static void describe(ParamBinder<ToySourceParams>& p) {
     p.field("rate_hz", &ToySourceParams::rate_hz, "publish rate [Hz]").range(0.1, 100.0);
@@ -40,6 +43,12 @@ struct ToySourceParams {
     p.field("frames", &ToySourceParams::frames, "frames to publish");
     p.field("label", &ToySourceParams::label, "free text");
     p.field("count", &ToySourceParams::count, "how many").min(1);
+    p.field("min_m", &ToySourceParams::min_m, "lower end [m]");
+    p.field("max_m", &ToySourceParams::max_m, "upper end [m]");
+    p.field("fov_deg", &ToySourceParams::fov_deg, "field of view [deg]").greater_than(0.0).less_than(180.0);
+    p.check("max_m", [](const ToySourceParams& v) -> std::string {
+      return v.max_m >= v.min_m ? "" : "must be >= min_m (" + std::to_string(v.min_m) + "), got " + std::to_string(v.max_m);
+    });
   }
 };
 
@@ -329,6 +338,14 @@ const std::vector<ErrorCase> kErrorCases = {
      {"requires argument 'robot'"}},
     {"IncludedDdsDisagrees", "err_include_dds_conflict.yaml", {}, "common/sinks.yaml", 6, 3,
      {"dds.domain_id differs", "err_include_dds_conflict.yaml:2:1", "included from"}},
+    {"CrossFieldCheckAtTheValue", "err_cross_field.yaml", {}, "err_cross_field.yaml", 9, 18,
+     {"parameter 'max_m' of cornfusion_test::ToySource: must be >= min_m"}},
+    {"CrossFieldCheckOnADefault", "err_cross_field_default.yaml", {}, "err_cross_field_default.yaml", 5, 9,
+     {"parameter 'max_m' of cornfusion_test::ToySource: must be >= min_m", "with its default value"}},
+    {"CrossFieldCheckInParameterFile", "err_cross_field_file.yaml", {}, "config/cross_field.yaml", 3, 8,
+     {"parameter 'max_m'", "must be >= min_m", "read for " + kDir + "err_cross_field_file.yaml:7:27"}},
+    {"ExclusiveBound", "err_exclusive_bound.yaml", {}, "err_exclusive_bound.yaml", 8, 20,
+     {"parameter 'fov_deg'", "value 180 is outside (0, 180)"}},
     {"ErrorInParameterFile", "err_param_file.yaml", {}, "config/bad_params.yaml", 2, 7,
      {"parameter 'seed'", "expected int, got 'many'", "read for " + kDir + "err_param_file.yaml:7:27"}},
     {"BadQosProfile", "err_qos_profile.yaml", {}, "err_qos_profile.yaml", 8, 36,

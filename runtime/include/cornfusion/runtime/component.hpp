@@ -120,6 +120,10 @@ class Component {
   /// The diagnostic counters so far (a copy).
   std::map<std::string, uint64_t> counters() const;
 
+  /// Asks the process to shut down, as SIGTERM would, and to exit with `exit_code` (e.g. a source at the
+  /// end of its data: 0). Returns at once; safe from any thread, including the component's own threads.
+  void request_process_exit(int exit_code = 0);
+
  protected:
   /// A publisher on `topic` (resolved: namespace, remaps; QoS possibly overridden by launch).
   /// @throws std::invalid_argument for an invalid name or a topic already used with another type.

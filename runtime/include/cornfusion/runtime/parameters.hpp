@@ -46,12 +46,25 @@ struct ParamDescriptor {
   ParamType type = ParamType::kDouble;
   ParamValue default_value;
   std::string description;
-  std::optional<double> min;          ///< numbers (each element of number lists): inclusive bound
+  std::optional<double> min;          ///< numbers (each element of number lists): bound
   std::optional<double> max;
+  bool min_exclusive = false;         ///< min itself is not allowed (e.g. a spacing > 0)
+  bool max_exclusive = false;         ///< max itself is not allowed (e.g. a field of view < 180)
   std::vector<std::string> choices;   ///< strings (each element of string lists): allowed values
 
   /// Empty if `value` has this type and meets the constraints, else why not.
   std::string check(const ParamValue& value) const;
+};
+
+/// Parameter values by name, typed and validated against a schema.
+using ParamValues = std::vector<std::pair<std::string, ParamValue>>;
+
+/// A constraint over several parameters (e.g. a range's max >= its min). `key` is the parameter the
+/// message is about: the launch loader reports a failure at the place that parameter is set.
+struct ParamCheck {
+  std::string key;
+  /// Empty if the values (defaults where not given) pass, else why not.
+  std::function<std::string(const ParamValues&)> check;
 };
 
 /// The declared parameters of one component class, in declaration order.
@@ -66,12 +79,16 @@ class ParameterSchema {
   /// A Markdown table (name | type | default | constraints | description), for docs.
   std::string to_markdown() const;
 
+  /// Cross-parameter checks, in declaration order.
+  const std::vector<ParamCheck>& checks() const noexcept { return checks_; }
+  void add_check(ParamCheck check) { checks_.push_back(std::move(check)); }
+  /// The first failing check over `values` as (key, why), or nullopt if all pass.
+  std::optional<std::pair<std::string, std::string>> first_failure(const ParamValues& values) const;
+
  private:
   std::vector<ParamDescriptor> params_;
+  std::vector<ParamCheck> checks_;
 };
-
-/// Parameter values by name, typed and validated against a schema.
-using ParamValues = std::vector<std::pair<std::string, ParamValue>>;
 
 namespace detail {
 template <typename F> struct ParamTypeOf;
@@ -103,9 +120,13 @@ class ParamBinder {
   class Field {
    public:
     explicit Field(ParamDescriptor& d) : d_(d) {}
+    /// Inclusive bounds [min, max].
     Field& range(double min, double max) { d_.min = min; d_.max = max; return *this; }
     Field& min(double v) { d_.min = v; return *this; }
     Field& max(double v) { d_.max = v; return *this; }
+    /// Exclusive bounds: (v, ...) and (..., v).
+    Field& greater_than(double v) { d_.min = v; d_.min_exclusive = true; return *this; }
+    Field& less_than(double v) { d_.max = v; d_.max_exclusive = true; return *this; }
     Field& choices(std::vector<std::string> c) { d_.choices = std::move(c); return *this; }
    private:
     ParamDescriptor& d_;
@@ -124,11 +145,33 @@ class ParamBinder {
     return Field(schema_.add(std::move(d)));
   }
 
+  /// A constraint over several fields, reported at parameter `key`: `fn(p)` returns "" if the
+  /// aggregate `p` (defaults overridden by the given values) is fine, else why not, e.g.
+  ///   p.check("max_m", [](const P& v) { return v.max_m >= v.min_m ? "" : "must be >= min_m"; });
+  template <typename F>
+  void check(const char* key, F fn) {
+    schema_.add_check(ParamCheck{key, [fn](const ParamValues& values) -> std::string {
+                                   static const ParamBinder<P> binder;
+                                   return fn(binder.build_unchecked(values));
+                                 }});
+  }
+
   const ParameterSchema& schema() const noexcept { return schema_; }
 
-  /// P with defaults, overridden by `values` (names must be declared, values already validated).
-  /// @throws std::invalid_argument for an undeclared name or a value that fails check().
+  /// P with defaults, overridden by `values` (names must be declared, values already validated),
+  /// then the cross-field checks.
+  /// @throws std::invalid_argument for an undeclared name, a value that fails check(), or a failing
+  ///         cross-field check ("parameter 'key': why").
   P build(const ParamValues& values) const {
+    P p = build_unchecked(values);
+    if (auto failure = schema_.first_failure(values)) {
+      throw std::invalid_argument("parameter '" + failure->first + "': " + failure->second);
+    }
+    return p;
+  }
+
+  /// build() without the cross-field checks.
+  P build_unchecked(const ParamValues& values) const {
     P p{};
     for (const auto& [name, value] : values) {
       const ParamDescriptor* d = schema_.find(name);
