@@ -2,3 +2,4 @@
 add_subdirectory(common)
 add_subdirectory(demo)
 add_subdirectory(sim)
+add_subdirectory(viz)
