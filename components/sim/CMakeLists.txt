@@ -18,9 +18,23 @@ cornfusion_library(cornfusion_sim_scene
   PRIVATE_DEPS embree)
 # ---- end field model and Embree scene ------------------------------------------------------------
 
+# ---- one simulated run (cornfusion_sim) ----------------------------------------------------------
+# Pure library: a scenario's field + scene + rig + motion + sensors stepped by sim time (simulation.hpp).
+cornfusion_library(cornfusion_sim
+  SOURCES src/simulation.cpp
+  DEPS cornfusion_sim_scene cornfusion_sim_sensors)
+# ---- end one simulated run -----------------------------------------------------------------------
+
 # ---- simulator component (cornfusion_sim_components) ---------------------------------------------
 # cornfusion::sim::FieldSimulator: the field, rig and sensors above wired to the sensor topics, /clock,
 # /tf_static and the ground truth (component.cpp).
 cornfusion_component(cornfusion_sim_components SOURCES component.cpp
-  DEPS cornfusion_sim_scene cornfusion_sim_sensors cornfusion_common)
+  DEPS cornfusion_sim cornfusion_common)
 # ---- end simulator component ---------------------------------------------------------------------
+
+# ---- corn sim (corn-sim) -------------------------------------------------------------------------
+# `corn sim render SCENARIO --frame N`: `corn` runs corn-sim from its own directory for `corn sim ...`.
+add_executable(corn-sim tools/corn_sim.cpp)
+target_link_libraries(corn-sim PRIVATE cornfusion_sim cornfusion_viz cornfusion_cli cornfusion_warnings)
+install(TARGETS corn-sim RUNTIME DESTINATION bin)
+# ---- end corn sim --------------------------------------------------------------------------------

@@ -15,3 +15,9 @@ cornfusion_gtest(test_sim_component SOURCES test_sim_component.cpp
   DEPS cornfusion_runtime cornfusion_common cornfusion_msgs TIMEOUT 120)
 add_dependencies(test_sim_component cornfusion_sim_components)
 # ---- end simulator component ---------------------------------------------------------------------
+
+# ---- the scenarios (cornfusion_sim + the shipped launch/config files) ----------------------------
+cornfusion_gtest(test_sim_scenarios SOURCES test_sim_scenarios.cpp
+  DEPS cornfusion_sim cornfusion_runtime opencv_imgproc TIMEOUT 300)
+add_dependencies(test_sim_scenarios cornfusion_sim_components)
+# ---- end scenarios -------------------------------------------------------------------------------

@@ -4,12 +4,14 @@
 // reaches a subscriber that joins late.
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
 #include <gtest/gtest.h>
 
 #include "corn_msgs/msg/GroundTruth.h"
@@ -40,9 +42,9 @@ using Msgs = std::vector<std::shared_ptr<const T>>;
 struct Recorded {
   std::mutex mutex;
   Msgs<rosgraph_msgs::msg::Clock> clock;
-  Msgs<sensor_msgs::msg::Image> color, depth, instance;
+  Msgs<sensor_msgs::msg::Image> color, depth, instance, true_depth;
   Msgs<sensor_msgs::msg::CameraInfo> info;
-  Msgs<sensor_msgs::msg::PointCloud2> lidar;
+  Msgs<sensor_msgs::msg::PointCloud2> lidar, lidar_labels;
   Msgs<sensor_msgs::msg::Imu> imu;
   Msgs<tf2_msgs::msg::TFMessage> tf_static;
   Msgs<corn_msgs::msg::GroundTruth> pose;
@@ -72,7 +74,9 @@ class Sink : public cornfusion::runtime::Component {
     subscribe_into("/lidar/points", stream, rec_->lidar);
     subscribe_into("/imu/data", stream, rec_->imu);
     subscribe_into("/ground_truth/instance_image", stream, rec_->instance);
-    subscribe_into("/ground_truth/pose", reliable, rec_->pose);
+    subscribe_into("/ground_truth/depth", stream, rec_->true_depth);
+    subscribe_into("/ground_truth/lidar_labels", stream, rec_->lidar_labels);
+    subscribe_into("/ground_truth/frame", reliable, rec_->pose);
   }
 
  private:
@@ -141,7 +145,8 @@ class SimComponentTest : public ::testing::Test {
     EXPECT_EQ(sim.counters().count("errors"), 0u);
     EXPECT_TRUE(Container::wait_for(
         [&] { return rec->size(rec->color) == kFrames && rec->size(rec->lidar) == kSweeps && rec->size(rec->imu) == kImu &&
-                     rec->size(rec->pose) == kFrames && rec->size(rec->instance) == kFrames; },
+                     rec->size(rec->pose) == kFrames && rec->size(rec->instance) == kFrames &&
+                     rec->size(rec->true_depth) == kFrames && rec->size(rec->lidar_labels) == kSweeps; },
         std::chrono::seconds(20)));
     c.shutdown(true);
     return rec;
@@ -219,6 +224,66 @@ TEST_F(SimComponentTest, PublishesEveryTopicWithConsistentStamps) {
     for (const auto& f : cloud.fields()) names.push_back(f.name());
     EXPECT_EQ(names, (std::vector<std::string>{"x", "y", "z", "intensity", "ring", "time"}));
     EXPECT_EQ(cloud.fields()[4].datatype(), sensor_msgs::msg::PointField_Constants::UINT16);
+
+    // Ground truth per point: same stamp and order; what each beam hit, and its noise-free range, which
+    // the measured point is within the LiDAR's error of (5 sigma of its +-5 cm = 2 sigma near, +-2 cm far).
+    const auto& labels = *rec->lidar_labels[k];
+    EXPECT_EQ(labels.header(), cloud.header());
+    ASSERT_EQ(labels.width(), cloud.width());
+    std::vector<std::string> label_names;
+    for (const auto& f : labels.fields()) label_names.push_back(f.name());
+    EXPECT_EQ(label_names, (std::vector<std::string>{"instance_id", "object_class", "range_true"}));
+    std::size_t plant_points = 0;
+    for (uint32_t i = 0; i < cloud.width(); ++i) {
+      float xyz[3];
+      std::memcpy(xyz, cloud.data().data() + i * cloud.point_step(), sizeof xyz);
+      uint32_t id = 0;
+      float range_true = 0.0f;
+      std::memcpy(&id, labels.data().data() + i * labels.point_step() + labels.fields()[0].offset(), 4);
+      const uint8_t cls = labels.data()[i * labels.point_step() + labels.fields()[1].offset()];
+      std::memcpy(&range_true, labels.data().data() + i * labels.point_step() + labels.fields()[2].offset(), 4);
+      EXPECT_NE(id, 0u);
+      EXPECT_LE(cls, 2u);
+      plant_points += cls != 0;
+      const Eigen::Vector3d p(double{xyz[0]}, double{xyz[1]}, double{xyz[2]});
+      const double r = p.norm();
+      EXPECT_NEAR(r, double{range_true}, range_true < 0.5f ? 0.125 : 0.05) << "sweep " << k << " point " << i;
+    }
+    EXPECT_GT(plant_points, 0u);
+  }
+  // True depth (32FC1, metres) against the measured 16UC1 depth: within the D435 model's noise (sigma = k z^2,
+  // k = 0.005/m; its normal draws stop at 3.7 sigma; + 1 mm quantisation) wherever both are valid and the pixel
+  // is off the depth edges where the model makes flying pixels (a 4-neighbour jumps by > 3 cm + 3 % of z, or
+  // has no return).
+  {
+    const auto& td = *rec->true_depth.front();
+    const auto& md = *rec->depth.front();
+    ASSERT_EQ(td.encoding(), "32FC1");
+    ASSERT_EQ(td.data().size(), 160u * 120u * 4u);
+    auto z_at = [&td](int u, int v) {
+      float z = 0.0f;
+      std::memcpy(&z, td.data().data() + 4 * (v * 160 + u), 4);
+      return double{z};
+    };
+    std::size_t compared = 0, within = 0;
+    for (int v = 1; v + 1 < 120; ++v) {
+      for (int u = 1; u + 1 < 160; ++u) {
+        uint16_t mm = 0;
+        std::memcpy(&mm, md.data().data() + 2 * (v * 160 + u), 2);
+        const double z = z_at(u, v);
+        if (mm == 0 || !(z > 0.4)) continue;
+        bool edge = false;
+        for (const auto& [du, dv] : {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
+          const double zn = z_at(u + du, v + dv);
+          edge = edge || !(zn > 0.3) || std::abs(zn - z) > 0.03 + 0.03 * z;
+        }
+        if (edge) continue;
+        ++compared;
+        within += std::abs(mm * 1e-3 - z) <= 3.8 * 0.005 * z * z + 0.001;
+      }
+    }
+    EXPECT_GT(compared, 1000u);
+    EXPECT_EQ(within, compared);
   }
 
   // IMU sample k at k / 200 s, imu_link, gravity on +z (the robot is nearly level).

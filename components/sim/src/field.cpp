@@ -98,7 +98,8 @@ Soil make_soil(const FieldParams& p, const std::vector<double>& row_y, uint32_t 
   double y_outer = 0.0;
   for (double y : row_y) y_outer = std::max(y_outer, std::abs(y));
   const double x0 = p.first_plant_x_m - p.soil_margin_m;
-  const double x1 = p.first_plant_x_m + (p.plants_per_row - 1) * p.plant_spacing_m + p.soil_margin_m;
+  const int plants_along = p.layout == FieldLayout::kSinglePlant ? 1 : p.plants_per_row;
+  const double x1 = p.first_plant_x_m + (plants_along - 1) * p.plant_spacing_m + p.soil_margin_m;
   const double y0 = -y_outer - p.soil_margin_m;
   const double y1 = y_outer + p.soil_margin_m;
 
@@ -263,8 +264,11 @@ Plant make_plant(const FieldParams& p, const Soil& soil, double row_y, int row_i
   plant.row_index = row_index;
   plant.index_in_row = index_in_row;
 
-  const double x = p.first_plant_x_m + index_in_row * p.plant_spacing_m + p.plant_jitter_along_m * rng.truncated_normal(2.0);
-  const double y = row_y + p.plant_jitter_across_m * rng.truncated_normal(2.0);
+  const bool single = p.layout == FieldLayout::kSinglePlant;
+  const double jitter_along = p.plant_jitter_along_m * rng.truncated_normal(2.0);
+  const double jitter_across = p.plant_jitter_across_m * rng.truncated_normal(2.0);
+  const double x = p.first_plant_x_m + index_in_row * p.plant_spacing_m + (single ? 0.0 : jitter_along);
+  const double y = row_y + (single ? 0.0 : jitter_across);
   plant.base_world = Eigen::Vector3d(x, y, soil.height_m(x, y));
 
   const double height = rng.uniform(p.stalk_height_m);
@@ -301,8 +305,16 @@ Plant make_plant(const FieldParams& p, const Soil& soil, double row_y, int row_i
        h += rng.uniform(p.internode_length_m)) {
     plant.node_heights_m.push_back(h);
   }
+  const bool sheaths = p.sheath_fraction.max > 0.0;
   for (std::size_t k = 0; k < plant.node_heights_m.size(); ++k) {
-    const double s = below + plant.node_heights_m[k];
+    // The collar (where the blade leaves the stalk) is a sheath's length above the node.
+    double sheath_m = 0.0;
+    if (sheaths) {
+      const double next = k + 1 < plant.node_heights_m.size() ? plant.node_heights_m[k + 1] : height;
+      sheath_m = rng.uniform(p.sheath_fraction) * (next - plant.node_heights_m[k]);
+    }
+    const double s_node = below + plant.node_heights_m[k];
+    const double s = s_node + sheath_m;
     std::size_t seg = 0;
     const Eigen::Vector3d on_axis = polyline_at(plant.stalk.axis_world, s, &seg);
     const Eigen::Vector3d t = (plant.stalk.axis_world[seg + 1] - plant.stalk.axis_world[seg]).normalized();
@@ -310,9 +322,19 @@ Plant make_plant(const FieldParams& p, const Soil& soil, double row_y, int row_i
                       rng.uniform(-p.leaf_azimuth_jitter_deg, p.leaf_azimuth_jitter_deg) * kDegToRad;
     Eigen::Vector3d d(std::cos(az), std::sin(az), 0.0);
     d = (d - d.dot(t) * t).normalized();
-    const Eigen::Vector3d leaf_base = on_axis + radius_at(s) * d;
-    plant.leaves.push_back(make_leaf(p, soil, rng, leaf_base, std::atan2(d.y(), d.x()), static_cast<int>(k),
-                                     (*next_instance_id)++));
+    const double r_surface = sheaths ? p.sheath_radius_factor * radius_at(s) : radius_at(s);
+    const Eigen::Vector3d leaf_base = on_axis + r_surface * d;
+    Leaf leaf = make_leaf(p, soil, rng, leaf_base, std::atan2(d.y(), d.x()), static_cast<int>(k), (*next_instance_id)++);
+    if (sheath_m > 0.0) {
+      const int pieces = std::max(1, static_cast<int>(std::ceil(sheath_m / p.stalk_segment_length_m)));
+      for (int i = 0; i <= pieces; ++i) {
+        const double si = s_node + sheath_m * i / pieces;
+        std::size_t unused = 0;
+        leaf.sheath_axis_world.push_back(polyline_at(plant.stalk.axis_world, si, &unused));
+        leaf.sheath_radius_m.push_back(p.sheath_radius_factor * radius_at(si));
+      }
+    }
+    plant.leaves.push_back(std::move(leaf));
   }
   return plant;
 }
@@ -383,6 +405,11 @@ void validate(const FieldParams& p) {
   angle_range("leaf_fold_deg", p.leaf_fold_deg, 90.0);
   angle_range("leaf_curl_deg", p.leaf_curl_deg, 270.0);
   if (p.leaf_centreline_points < 3) fail("leaf_centreline_points", ">= 3", p.leaf_centreline_points);
+  range("sheath_fraction", p.sheath_fraction, false);
+  non_negative("sheath_fraction.min", p.sheath_fraction.min);
+  at_most("sheath_fraction.max", p.sheath_fraction.max, 0.95, "<= 0.95 (a blade needs room above its collar)");
+  if (!(p.sheath_radius_factor > 1.0)) fail("sheath_radius_factor", "> 1", p.sheath_radius_factor);
+  finite("single_plant_y_m", p.single_plant_y_m);
 
   non_negative("soil_margin_m", p.soil_margin_m);
   positive("soil_cell_m", p.soil_cell_m);
@@ -403,18 +430,36 @@ Field generate_field(const FieldParams& p) {
   validate(p);
   Field field;
   field.params = p;
-  for (int k = 1; k <= p.rows_per_side; ++k) {
-    const double y = (k - 0.5) * p.row_spacing_m;
-    field.row_y_m.push_back(y);
-    field.row_y_m.push_back(-y);
+  if (p.layout == FieldLayout::kSinglePlant) {
+    field.row_y_m.push_back(p.single_plant_y_m);
+  } else {
+    for (int k = 1; k <= p.rows_per_side; ++k) {
+      const double y = (k - 0.5) * p.row_spacing_m;
+      field.row_y_m.push_back(y);
+      field.row_y_m.push_back(-y);
+    }
   }
   uint32_t next_id = 1;
   field.soil = make_soil(p, field.row_y_m, next_id++);
-  uint32_t plant_id = 1;
-  for (std::size_t r = 0; r < field.row_y_m.size(); ++r) {
-    for (int k = 0; k < p.plants_per_row; ++k) {
-      field.plants.push_back(make_plant(p, field.soil, field.row_y_m[r], static_cast<int>(r), k, plant_id++, &next_id));
+  // (row, index in row) in plant-id order.
+  std::vector<std::pair<int, int>> order;
+  const int per_row = p.layout == FieldLayout::kSinglePlant ? 1 : p.plants_per_row;
+  const int rows = static_cast<int>(field.row_y_m.size());
+  if (p.numbering == PlantNumbering::kAlongInterRow) {
+    // By x, then the rows nearest the inter-row first, left (y > 0) before right.
+    std::vector<int> by_distance(static_cast<std::size_t>(rows));
+    for (int r = 0; r < rows; ++r) by_distance[static_cast<std::size_t>(r)] = r;  // row_y_m is already +-½s, +-1½s, ...
+    for (int k = 0; k < per_row; ++k) {
+      for (int r : by_distance) order.emplace_back(r, k);
     }
+  } else {
+    for (int r = 0; r < rows; ++r) {
+      for (int k = 0; k < per_row; ++k) order.emplace_back(r, k);
+    }
+  }
+  uint32_t plant_id = 1;
+  for (const auto& [r, k] : order) {
+    field.plants.push_back(make_plant(p, field.soil, field.row_y_m[static_cast<std::size_t>(r)], r, k, plant_id++, &next_id));
   }
   field.max_instance_id = next_id - 1;
   return field;

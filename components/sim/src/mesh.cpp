@@ -228,7 +228,30 @@ TriangleMesh mesh_leaf(const Leaf& leaf, uint32_t plant_id, const MeshParams& pa
     }
   }
   label(m, 0, leaf.instance_id, kClassLeaf, plant_id);
+  if (!leaf.sheath_axis_world.empty()) {
+    // The sheath: an open tube round the stalk (no cap), part of the same leaf instance.
+    if (leaf.sheath_radius_m.size() != leaf.sheath_axis_world.size())
+      fail("mesh_leaf: the sheath needs one radius per sheath axis vertex");
+    Stalk tube;
+    tube.instance_id = leaf.instance_id;
+    tube.axis_world = leaf.sheath_axis_world;
+    tube.radius_m = leaf.sheath_radius_m;
+    MeshParams open = params;
+    open.stalk_top_cap = false;
+    TriangleMesh sheath = mesh_stalk(tube, plant_id, open);
+    label(sheath, 0, leaf.instance_id, kClassLeaf, plant_id);
+    m.append(sheath);
+  }
   return m;
+}
+
+TriangleMesh transformed(const TriangleMesh& mesh, const Eigen::Isometry3d& T) {
+  TriangleMesh out = mesh;
+  const Eigen::Isometry3f Tf = T.cast<float>();
+  const Eigen::Matrix3f R = Tf.linear();
+  for (auto& v : out.vertices_world) v = Tf * v;
+  for (auto& n : out.normals_world) n = (R * n).normalized();
+  return out;
 }
 
 TriangleMesh mesh_soil(const Soil& soil, const MeshParams& params) {

@@ -24,12 +24,28 @@ struct UniformRange {
   double max = 0.0;
 };
 
+/// How plants are laid out.
+enum class FieldLayout {
+  kRows,         ///< rows_per_side rows on each side of the inter-row, plants_per_row each
+  kSinglePlant,  ///< one plant at (first_plant_x_m, single_plant_y_m), no jitter (the lab's corn model)
+};
+
+/// How plant ids are assigned.
+enum class PlantNumbering {
+  kRowByRow,       ///< row 0 along +x, then row 1, ... (Field::row_y_m order)
+  kAlongInterRow,  ///< by nominal x, then by row (left row first): the two plants flanking the inter-row at
+                   ///< one position get consecutive ids, as in the paper's field test (site 1 sees plants 1-8)
+};
+
 /// Everything that shapes a field. Defaults: a young-to-mid-season maize field as the paper's robot
 /// sees it (it only sees the lower ~1 m of the plants). Checked by validate(): see there.
 struct FieldParams {
   uint64_t seed = 1;  ///< the only source of randomness; same seed + same params → same field, bit for bit
 
   // ---- layout -----------------------------------------------------------------------------------
+  FieldLayout layout = FieldLayout::kRows;
+  PlantNumbering numbering = PlantNumbering::kRowByRow;
+  double single_plant_y_m = 0.30;      ///< kSinglePlant: the plant's y (its x is first_plant_x_m)
   int rows_per_side = 2;               ///< rows on each side of the robot's inter-row (≥ 1)
   double row_spacing_m = 0.60;         ///< between neighbouring rows
   int plants_per_row = 25;             ///< ≥ 1; row length ≈ plants_per_row · plant_spacing_m
@@ -64,6 +80,11 @@ struct FieldParams {
   UniformRange leaf_fold_deg{5.0, 35.0};         ///< V-fold at the base: each half raised by this (fades to 40 % at the tip)
   UniformRange leaf_curl_deg{0.0, 90.0};         ///< rolling: a half-blade's cross-section turns by this, midrib → edge
   int leaf_centreline_points = 25;               ///< midrib polyline vertices (≥ 3)
+  /// Leaf sheaths: the part of a leaf wrapped round the stalk from its node up to the collar, as a fraction of
+  /// the internode above the node; the blade starts at the collar. {0, 0} (default): no sheaths, blades start
+  /// at the node. Sheaths hide the stalk, so they split its visible part into segments (paper Fig. 19).
+  UniformRange sheath_fraction{0.0, 0.0};
+  double sheath_radius_factor = 1.15;            ///< sheath radius / stalk radius at the same height (> 1)
 
   // ---- soil ----------------------------------------------------------------------------------------
   double soil_margin_m = 0.5;             ///< soil extends this far beyond the outer rows and the row ends
@@ -104,6 +125,9 @@ struct Leaf {
   std::vector<double> half_width_m;            ///< half the blade width (0 at the tip)
   std::vector<double> fold_rad;                ///< each half raised by this at the midrib (V-fold)
   std::vector<double> curl_rad;                ///< a half's cross-section turns by this from midrib to edge
+  /// The sheath round the stalk (same instance): an axis polyline (bottom = node first) with radii; empty = none.
+  std::vector<Eigen::Vector3d> sheath_axis_world;
+  std::vector<double> sheath_radius_m;
 };
 
 /// One plant: a stalk and the leaves at its nodes.
@@ -134,7 +158,7 @@ struct Soil {
 };
 
 /// A generated field. Instance ids: soil 1, then per plant (in plant_id order) its stalk, then its leaves
-/// bottom to top; all unique, none 0.
+/// bottom to top; all unique, none 0. row_y_m has one entry for kSinglePlant.
 struct Field {
   FieldParams params;
   std::vector<double> row_y_m;  ///< row r's line: y = row_y_m[r]; order: +½s, −½s, +1½s, −1½s, ...

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "cornfusion/sim/field.hpp"
 
@@ -57,9 +58,13 @@ TriangleMesh mesh_stalk(const Stalk& stalk, uint32_t plant_id, const MeshParams&
 ///   X(t) = ∫₀ᵗ cos α,  Z(t) = ∫₀ᵗ sin α
 /// (+side for one half, −side for the other: both halves rise towards the upper face). The blade is one
 /// sheet; ray hits from either side report the normal facing the ray. A zero half width at the last vertex
-/// becomes a single tip vertex. Labels: leaf.instance_id, kClassLeaf, plant_id.
+/// becomes a single tip vertex. A sheath (Leaf::sheath_axis_world) is appended as an open tube of the same
+/// labels. Labels: leaf.instance_id, kClassLeaf, plant_id.
 /// @throws std::invalid_argument on a malformed leaf (array sizes differ, fewer than 2 vertices).
 TriangleMesh mesh_leaf(const Leaf& leaf, uint32_t plant_id, const MeshParams& params = {});
+
+/// `mesh` moved rigidly by T (vertices, normals; labels kept): a turntable's plant, a scenario's object.
+TriangleMesh transformed(const TriangleMesh& mesh, const Eigen::Isometry3d& T);
 
 /// The soil height field as two triangles per cell (diagonal as documented at Soil). Labels: soil.instance_id,
 /// kClassSoil, plant id 0.

@@ -1,0 +1,7 @@
+# A simulator launch whose scenario file (config/scenarios/negative_spacing.yaml) has a mistake: the loader must name it.
+processes:
+  - name: sim
+    components:
+      - class: cornfusion::sim::FieldSimulator
+        name: simulator
+        parameter_files: [config/scenarios/negative_spacing.yaml]
