@@ -2,4 +2,5 @@
 add_subdirectory(common)
 add_subdirectory(demo)
 add_subdirectory(sim)
+add_subdirectory(ranging)
 add_subdirectory(viz)
