@@ -22,7 +22,7 @@ cornfusion_library(cornfusion_sim_scene
 # Pure library: a scenario's field + scene + rig + motion + sensors stepped by sim time (simulation.hpp).
 cornfusion_library(cornfusion_sim
   SOURCES src/simulation.cpp
-  DEPS cornfusion_sim_scene cornfusion_sim_sensors)
+  DEPS cornfusion_sim_scene cornfusion_sim_sensors cornfusion_ranging)
 # ---- end one simulated run -----------------------------------------------------------------------
 
 # ---- simulator component (cornfusion_sim_components) ---------------------------------------------

@@ -102,6 +102,43 @@ std_msgs::msg::Header make_header(int64_t stamp_ns, const std::string& frame) {
 }
 
 
+geometry_msgs::msg::Point to_point(const Eigen::Vector3d& p) {
+  geometry_msgs::msg::Point m;
+  m.x(p.x());
+  m.y(p.y());
+  m.z(p.z());
+  return m;
+}
+
+corn_msgs::msg::GroundTruthObject to_msg(const ObjectTruth& t, double alpha_m) {
+  corn_msgs::msg::GroundTruthObject m;
+  m.instance_id(t.instance_id);
+  m.object_class(t.object_class);
+  m.plant_id(t.plant_id);
+  m.visible_pixels(t.visible_pixels);
+  const ranging::ObjectRange& r = t.range;
+  m.mean_distance_m(r.mean_forward_distance_m);
+  m.centroid(to_point(r.centroid_base_link_m));
+  corn_msgs::msg::HullFeatures& h = m.hull();
+  h.left(to_point(r.left.point_base_link_m));
+  h.right(to_point(r.right.point_base_link_m));
+  h.top(to_point(r.top.point_base_link_m));
+  h.bottom(to_point(r.bottom.point_base_link_m));
+  h.left_distance_m(r.left.depth_m);
+  h.right_distance_m(r.right.depth_m);
+  h.top_distance_m(r.top.depth_m);
+  h.bottom_distance_m(r.bottom.depth_m);
+  for (const Eigen::Vector2d& uv : ranging::largest_outer_ring_plane_m(r)) {
+    geometry_msgs::msg::Point32 q;
+    q.x(static_cast<float>(uv.x()));
+    q.y(static_cast<float>(uv.y()));
+    q.z(0.0f);
+    h.hull().push_back(q);
+  }
+  h.alpha(alpha_m);
+  return m;
+}
+
 /// The image of 32-bit ids / float depths as a ROS Image (common::from_mat covers the pipeline's encodings,
 /// not these ground-truth ones).
 sensor_msgs::msg::Image raw_image(const cv::Mat& m, const char* encoding, const std_msgs::msg::Header& header) {
@@ -128,12 +165,6 @@ class FieldSimulator : public runtime::Component {
       : Component(ctx), p_(params<Params>()), sim_(std::make_unique<Simulation>(p_)) {
     start_ns_ = static_cast<int64_t>(std::llround(p_.start_time_s * 1e9));
     end_ns_ = sim_->end_ns();
-    // Class of every instance, for the LiDAR labels.
-    instance_class_.assign(sim_->field().max_instance_id + 1, kClassSoil);
-    for (const Plant& plant : sim_->field().plants) {
-      instance_class_[plant.stalk.instance_id] = kClassStalk;
-      for (const Leaf& leaf : plant.leaves) instance_class_[leaf.instance_id] = kClassLeaf;
-    }
 
     const auto sensor = runtime::Qos::sensor_data();
     clock_pub_ = publisher<rosgraph_msgs::msg::Clock>("/clock", runtime::Qos::reliable());
@@ -298,7 +329,7 @@ class FieldSimulator : public runtime::Component {
       for (std::size_t i = 0; i < scan.size(); ++i) {
         const uint32_t id = scan.instance_id[i];
         lw.set(li, i, id);
-        lw.set(lc, i, id < instance_class_.size() ? instance_class_[id] : kClassSoil);
+        lw.set(lc, i, sim_->instance_class(id));
         lw.set(lr, i, static_cast<double>(scan.range_true_m[i]));
       }
       gt_lidar_pub_.publish(std::move(labels));
@@ -333,6 +364,11 @@ class FieldSimulator : public runtime::Component {
       gt.scenario(p_.scenario);
       gt.site(shot.state.site);
       gt.step(shot.state.step);
+      // Per-object truth costs ~10-50 ms a frame: only for someone who reads it.
+      if (p_.truth_every_n_frames > 0 && camera_k_ % p_.truth_every_n_frames == 0 &&
+          gt_frame_pub_.subscription_count() > 0) {
+        for (const ObjectTruth& t : sim_->object_truth(shot)) gt.objects().push_back(to_msg(t, p_.truth_alpha_m));
+      }
       gt_frame_pub_.publish(std::move(gt));
     }
     ++camera_k_;
@@ -341,7 +377,6 @@ class FieldSimulator : public runtime::Component {
 
   Params p_;
   std::unique_ptr<Simulation> sim_;
-  std::vector<uint8_t> instance_class_;
   int64_t start_ns_ = 0;
   int64_t end_ns_ = kNever;
   int64_t imu_k_ = 0;

@@ -14,8 +14,8 @@ wobble_pitch_deg: 0.1
 wobble_yaw_deg: 0.05
 wobble_heave_m: 0.0
 speed_mps: 0.1
-start_x_m: -2.0
-sites_x_m: [-1.45, -1.05, -0.65, -0.25]
+start_x_m: -2.2
+sites_x_m: [-1.6, -1.2, -0.8, -0.4]       # camera (0.2 m ahead of base_link) 1.4 / 1.0 / 0.6 / 0.2 m behind the stalk
 site_ids: [4, 3, 2, 1]
 site_dwell_s: 2.0
 # indoors: no sun, even room light
@@ -23,3 +23,4 @@ sun_irradiance: 0.0
 ambient: 0.9
 camera_shadows: false
 lighting_changes: false
+truth_stride_px: 2                      # per-object truth from every 2nd pixel (a near plant: cheap)

@@ -19,3 +19,4 @@ sun_irradiance: 0.0
 ambient: 0.9
 camera_shadows: false
 lighting_changes: false
+truth_stride_px: 2                      # per-object truth from every 2nd pixel (a near plant: cheap)

@@ -28,9 +28,10 @@ std::string usage(const std::string& command) {
        "  Runs the components of the named processes (all without --process) in this process until\n"
        "  Ctrl-C / SIGTERM; what `corn launch` runs for each process.\n"},
       {"component",
-       "usage: corn component list [--params]\n"
+       "usage: corn component list [--params | --markdown [CLASS]]\n"
        "  The component classes of the libraries on the search path ($CORNFUSION_COMPONENT_PATH, then\n"
-       "  <prefix>/lib/components), with --params their parameters.\n"},
+       "  <prefix>/lib/components), with --params their parameters, with --markdown their parameter\n"
+       "  tables (one class with CLASS) as in the docs.\n"},
       {"topic",
        "usage: corn topic list [DDS] [--wait S]\n"
        "       corn topic info TOPIC [DDS] [--wait S]\n"

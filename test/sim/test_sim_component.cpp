@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstring>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -199,6 +200,29 @@ TEST_F(SimComponentTest, PublishesEveryTopicWithConsistentStamps) {
     EXPECT_EQ(rec->info[k]->width(), 160u);
     EXPECT_EQ(rec->info[k]->height(), 120u);
     EXPECT_GT(rec->info[k]->k()[0], 0.0);
+  }
+  // Per-object truth with every 3rd frame (truth_every_n_frames = 3, someone subscribes): the leaves and stalks
+  // of the instance image, with their pixel counts.
+  for (std::size_t k = 0; k < kFrames; ++k) {
+    const auto& gt = *rec->pose[k];
+    if (k % 3 != 0) {
+      EXPECT_TRUE(gt.objects().empty()) << k;
+      continue;
+    }
+    ASSERT_FALSE(gt.objects().empty()) << k;
+    std::map<int32_t, uint32_t> px;
+    const auto& ids = rec->instance[k]->data();
+    for (std::size_t i = 0; i + 3 < ids.size(); i += 4) {
+      int32_t id = 0;
+      std::memcpy(&id, ids.data() + i, 4);
+      ++px[id];
+    }
+    for (const auto& o : gt.objects()) {
+      EXPECT_EQ(o.visible_pixels(), px[static_cast<int32_t>(o.instance_id())]) << "frame " << k << " id " << o.instance_id();
+      EXPECT_TRUE(o.object_class() == 1 || o.object_class() == 2);
+      EXPECT_GT(o.plant_id(), 0u);
+      EXPECT_GT(o.mean_distance_m(), 0.0);
+    }
   }
   // The robot moves forward (0.1 m/s) along +x.
   EXPECT_GT(rec->pose.back()->robot_pose().position().x(), rec->pose.front()->robot_pose().position().x() + 0.02);

@@ -151,6 +151,48 @@ TEST_F(ScenarioTest, LabRangingPointsStopsAtFourPointsBesideThePlant) {
   }
 }
 
+TEST_F(ScenarioTest, LabRangingPointsTruthMovesWithTheSites) {
+  // The per-object truth at the four points. Points 4, 3, 2 see the stalk: its mean forward distance falls by
+  // the 40 cm the robot moved between points (the stalk is nearly vertical: tilt <= 2 deg over the visible
+  // ~0.3 m), and lies between the near and the far side of the stalk's surface. At point 1 (nearest) the
+  // stalk is beside the camera, outside its 69 deg view (the paper's point 1 has leaf points behind the
+  // sensor plane: only leaves reaching across the robot's line are seen there).
+  sim::SimulationParams p = load("lab_ranging_points");
+  sim::Simulation s(p);
+  const sim::Plant& plant = s.field().plants.front();
+  std::vector<double> stalk_distance;
+  for (std::size_t i = 0; i < 4; ++i) {
+    const double t = s.trajectory().stop_arrival_s(i) + 1.0;
+    const sim::CameraShot shot = s.camera_frame(frame_at(p, t));
+    const std::vector<sim::ObjectTruth> truth = s.object_truth(shot);
+    const sim::ObjectTruth* stalk = nullptr;
+    for (const sim::ObjectTruth& o : truth) {
+      EXPECT_EQ(o.plant_id, 1u);
+      EXPECT_NE(o.object_class, sim::kClassSoil);
+      EXPECT_GE(o.visible_pixels, 3u);
+      EXPECT_GE(o.range.num_points_used, 1u);
+      // The extremes are points of the object: between its nearest and farthest visible point.
+      for (const auto* e : {&o.range.left, &o.range.right, &o.range.top, &o.range.bottom}) {
+        EXPECT_TRUE(std::isfinite(e->depth_m));
+        EXPECT_NEAR(e->depth_m, e->point_base_link_m.x(), 1e-12);
+      }
+      if (o.instance_id == plant.stalk.instance_id) stalk = &o;
+    }
+    if (i == 3) {
+      EXPECT_EQ(stalk, nullptr) << "point 1: the stalk is outside the camera's view";
+      break;
+    }
+    ASSERT_NE(stalk, nullptr) << "point " << i;
+    const double base_x = (shot.T_world_base.inverse() * plant.base_world).x();
+    const double r = 0.5 * p.stalk_base_diameter_m[1];
+    EXPECT_GT(stalk->range.mean_forward_distance_m, base_x - r - 0.01);
+    EXPECT_LT(stalk->range.mean_forward_distance_m, base_x + 0.02);
+    stalk_distance.push_back(stalk->range.mean_forward_distance_m);
+  }
+  ASSERT_EQ(stalk_distance.size(), 3u);
+  for (std::size_t i = 1; i < 3; ++i) EXPECT_NEAR(stalk_distance[i - 1] - stalk_distance[i], 0.40, 0.02);
+}
+
 TEST_F(ScenarioTest, LeafCurlGripperMovesOnlyItsLeafThroughTheThirteenPoses) {
   sim::SimulationParams p = load("lab_leaf_curl");
   small_camera(p);

@@ -222,6 +222,16 @@ Simulation::Simulation(const SimulationParams& params) : p_(params) {
       }
     }
   }
+  instance_class_.assign(field_.max_instance_id + 1, kClassSoil);
+  instance_plant_.assign(field_.max_instance_id + 1, 0);
+  for (const Plant& plant : field_.plants) {
+    instance_class_[plant.stalk.instance_id] = kClassStalk;
+    instance_plant_[plant.stalk.instance_id] = plant.plant_id;
+    for (const Leaf& leaf : plant.leaves) {
+      instance_class_[leaf.instance_id] = kClassLeaf;
+      instance_plant_[leaf.instance_id] = plant.plant_id;
+    }
+  }
   meshes_ = mesh_field(field_);
   EmbreeSceneOptions so;
   so.build_threads = 1;
@@ -389,6 +399,46 @@ LidarSweep Simulation::lidar_sweep(int64_t k) {
   sweep.scan = lidar_->scan(*scene_, sweep.T_world_base_start * extrinsics_.T_base_lidar,
                             trajectory_->T_world_base(t1) * extrinsics_.T_base_lidar, rng);
   return sweep;
+}
+
+std::vector<ObjectTruth> Simulation::object_truth(const CameraShot& shot) const {
+  if (!camera_) return {};
+  const RgbdFrame& f = shot.frame;
+  const PinholeIntrinsics& k = camera_->intrinsics();
+  const Eigen::Isometry3d& T = extrinsics_.T_base_camera_optical;
+  const int stride = p_.truth_stride_px;
+  struct Acc {
+    uint32_t pixels = 0;
+    std::vector<Eigen::Vector3d> points;
+  };
+  std::vector<Acc> acc(instance_class_.size());
+  for (int v = 0; v < f.instance_id.rows; ++v) {
+    const auto* ids = f.instance_id.ptr<int32_t>(v);
+    const auto* z = f.true_depth_m.ptr<float>(v);
+    for (int u = 0; u < f.instance_id.cols; ++u) {
+      const auto id = static_cast<std::size_t>(ids[u]);
+      if (id == 0 || id >= acc.size() || instance_class_[id] == kClassSoil || !(z[u] > 0.0f)) continue;
+      Acc& a = acc[id];
+      ++a.pixels;
+      if (u % stride != 0 || v % stride != 0) continue;
+      const double zm = double{z[u]};
+      a.points.push_back(T * Eigen::Vector3d((u - k.cx_px) / k.fx_px * zm, (v - k.cy_px) / k.fy_px * zm, zm));
+    }
+  }
+  ranging::RangingOptions ro;
+  ro.alpha_radius_m = p_.truth_alpha_m;
+  std::vector<ObjectTruth> out;
+  for (std::size_t id = 0; id < acc.size(); ++id) {
+    if (acc[id].pixels < 3 || acc[id].points.empty()) continue;
+    ObjectTruth t;
+    t.instance_id = static_cast<uint32_t>(id);
+    t.object_class = instance_class_[id];
+    t.plant_id = instance_plant_[id];
+    t.visible_pixels = acc[id].pixels;
+    t.range = ranging::range_object(acc[id].points, ro);
+    out.push_back(std::move(t));
+  }
+  return out;
 }
 
 ImuSample Simulation::imu_sample(int64_t k) {

@@ -5,6 +5,7 @@
 // SCENARIO is a name of launch_yaml/scenarios/ (or a launch file path); the simulator's parameters are read
 // from that launch file exactly as `corn launch` reads them (same validation, file:line errors), name:=value
 // overrides included.
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
@@ -107,11 +108,6 @@ int render(tools::Args& args) {
   const double t_s = static_cast<double>(shot.t_ns) * 1e-9;
   const sim::RgbdFrame& f = shot.frame;
 
-  std::map<uint32_t, uint8_t> instance_class;
-  for (const sim::Plant& plant : simulation.field().plants) {
-    instance_class[plant.stalk.instance_id] = sim::kClassStalk;
-    for (const sim::Leaf& leaf : plant.leaves) instance_class[leaf.instance_id] = sim::kClassLeaf;
-  }
 
   const cv::Mat color = viz::to_bgr(f.rgb8, viz::ChannelOrder::kRgb);
   viz::DepthColorOptions dopt;
@@ -132,8 +128,7 @@ int render(tools::Args& args) {
     lidar_points = s.size();
     std::vector<uint8_t> cls(s.size(), sim::kClassSoil);
     for (std::size_t i = 0; i < s.size(); ++i) {
-      const auto it = instance_class.find(s.instance_id[i]);
-      if (it != instance_class.end()) cls[i] = it->second;
+      cls[i] = simulation.instance_class(s.instance_id[i]);
       ++lidar_by_class[cls[i]];
     }
     viz::BevOptions bopt;
@@ -170,6 +165,9 @@ int render(tools::Args& args) {
       stalk_px += k == sim::kClassStalk;
     }
   }
+  const auto truth_t0 = std::chrono::steady_clock::now();
+  const std::vector<sim::ObjectTruth> truth = simulation.object_truth(shot);
+  const double truth_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - truth_t0).count();
   const Eigen::Vector3d p = shot.T_world_base.translation();
   std::cout << "scenario " << params.scenario << " (" << file << "), seed " << params.seed << ": "
             << simulation.field().plants.size() << " plants, " << simulation.scene().triangle_count() << " triangles\n"
@@ -179,6 +177,15 @@ int render(tools::Args& args) {
             << "camera: " << leaf_px << " leaf px, " << stalk_px << " stalk px of " << f.object_class.total()
             << "; LiDAR: " << lidar_points << " points (" << lidar_by_class[sim::kClassLeaf] << " leaf, "
             << lidar_by_class[sim::kClassStalk] << " stalk)\n"
+            << "ground truth: " << truth.size() << " leaves and stalks in view (" << fixed(truth_ms, 1) << " ms)";
+  for (const sim::ObjectTruth& t : truth) {
+    if (t.visible_pixels < 500) continue;
+    std::cout << "\n  " << (t.object_class == sim::kClassStalk ? "stalk" : "leaf ") << " " << t.instance_id << " of plant "
+              << t.plant_id << ": " << t.visible_pixels << " px, mean distance " << fixed(t.range.mean_forward_distance_m, 3)
+              << " m, left/right/top/bottom " << fixed(t.range.left.depth_m, 3) << " / " << fixed(t.range.right.depth_m, 3)
+              << " / " << fixed(t.range.top.depth_m, 3) << " / " << fixed(t.range.bottom.depth_m, 3) << " m";
+  }
+  std::cout << "\n"
             << "wrote " << base << "{color,depth,instances" << (bev.empty() ? "" : ",lidar_bev") << ",sheet}.png\n";
   return tools::kExitOk;
 }

@@ -31,6 +31,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "cornfusion/ranging/object_range.hpp"
 #include "cornfusion/sim/camera.hpp"
 #include "cornfusion/sim/field.hpp"
 #include "cornfusion/sim/imu.hpp"
@@ -129,6 +130,8 @@ struct SimulationParams {
   double lidar_vertical_fov_deg = 30.0;
   // ---- ground truth --------------------------------------------------------------------------------------
   bool publish_ground_truth = true;
+  int truth_every_n_frames = 3;
+  int truth_stride_px = 4;
   double truth_alpha_m = 0.05;
   std::string world_frame = "field";
 
@@ -162,6 +165,16 @@ struct CameraShot {
   RgbdFrame frame;
 };
 
+/// The truth of one leaf or stalk in a camera frame: ranged (ranging::range_object, DESIGN §5 step 13) from
+/// the noise-free surface the camera sees of it, in base_link.
+struct ObjectTruth {
+  uint32_t instance_id = 0;
+  uint8_t object_class = 0;
+  uint32_t plant_id = 0;
+  uint32_t visible_pixels = 0;
+  ranging::ObjectRange range;
+};
+
 /// A LiDAR sweep and the poses it spans.
 struct LidarSweep {
   int64_t t_start_ns = 0;
@@ -190,6 +203,13 @@ class Simulation {
   const RgbdCamera* camera() const { return camera_.get(); }    ///< nullptr when camera_rate_hz = 0
   const SpinningLidar* lidar() const { return lidar_.get(); }   ///< nullptr when lidar_rate_hz = 0
   const ImuModel* imu_model() const { return imu_.get(); }      ///< nullptr when imu_rate_hz = 0
+  /// Class (kClassSoil / kClassLeaf / kClassStalk) and plant (0 = none) of an instance id; soil / 0 for unknown ids.
+  uint8_t instance_class(uint32_t instance_id) const {
+    return instance_id < instance_class_.size() ? instance_class_[instance_id] : kClassSoil;
+  }
+  uint32_t instance_plant(uint32_t instance_id) const {
+    return instance_id < instance_plant_.size() ? instance_plant_[instance_id] : 0;
+  }
 
   /// Instant of camera frame / IMU sample k, and the start of LiDAR sweep k [ns after the start]; kNever if off.
   int64_t camera_time_ns(int64_t k) const;
@@ -205,6 +225,12 @@ class Simulation {
   CameraShot camera_frame(int64_t k);
   /// LiDAR sweep k (the scene as at the sweep's start).
   LidarSweep lidar_sweep(int64_t k);
+  /// The truth of every leaf and stalk visible in `shot` (at least 3 pixels), by instance id: the pixels of
+  /// its instance in the noise-free depth image, every truth_stride_px-th pixel in both directions (all of
+  /// them for visible_pixels), back-projected into base_link and ranged with alpha = truth_alpha_m, viewing
+  /// origin the base_link origin (distances are base_link x, as the pipeline reports them).
+  std::vector<ObjectTruth> object_truth(const CameraShot& shot) const;
+
   /// IMU sample k. @pre called for k = 0, 1, 2, ... in order (the biases walk).
   ImuSample imu_sample(int64_t k);
 
@@ -222,6 +248,8 @@ class Simulation {
   std::unique_ptr<SpinningLidar> lidar_;
   std::unique_ptr<ImuModel> imu_;
   std::vector<uint32_t> site_ids_;
+  std::vector<uint8_t> instance_class_;   ///< by instance id
+  std::vector<uint32_t> instance_plant_;  ///< by instance id
   double light_phase_rad_ = 0.0;
   double cloud_phase_rad_ = 0.0;
   ScenarioState applied_;
@@ -333,6 +361,10 @@ void SimulationParams::describe(B& p) {
       .greater_than(0.0).less_than(180.0);
 
   p.field("publish_ground_truth", &P::publish_ground_truth, "publish the /ground_truth/* topics");
+  p.field("truth_every_n_frames", &P::truth_every_n_frames,
+          "per-object truth with every n-th camera frame while /ground_truth/frame has subscribers (3: 10 Hz, the "
+          "LiDAR's rate; 0 = never)").range(0, 1000);
+  p.field("truth_stride_px", &P::truth_stride_px, "per-object truth samples the visible surface every n-th pixel").range(1, 64);
   p.field("truth_alpha_m", &P::truth_alpha_m, "alpha-shape radius of the per-object truth hulls [m]").greater_than(0.0).max(10.0);
   p.field("world_frame", &P::world_frame, "frame id of the true robot pose");
 
