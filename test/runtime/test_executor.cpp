@@ -98,10 +98,17 @@ TEST(Executor, StopDrainsOrDropsDeterministically) {
     auto g = ex.create_group("g", false);
     std::atomic<int> ran{0};
     std::atomic<bool> gate{false};
-    g->post([&] { Container::wait_for([&] { return gate.load(); }, 5s); ++ran; });
+    std::atomic<bool> first_running{false};
+    g->post([&] {
+      first_running = true;
+      Container::wait_for([&] { return gate.load(); }, 5s);
+      ++ran;
+    });
     for (int i = 0; i < 9; ++i) g->post([&] { ++ran; });
     ex.start();
-    ASSERT_TRUE(Container::wait_for([&] { return ran.load() == 0 && ex.executed() == 0; }, 1s));
+    // The first item must be running (not just queued) before stop, or "drop" would drop it too.
+    ASSERT_TRUE(Container::wait_for([&] { return first_running.load(); }, 5s));
+    ASSERT_EQ(ran.load(), 0);
     std::thread stopper([&] { ex.stop(drain); });
     Container::wait_for([&] { return ex.stopped(); }, 1s);
     EXPECT_FALSE(g->post([&] { ++ran; })) << "no work is accepted after stop";
