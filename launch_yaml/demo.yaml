@@ -1,22 +1,19 @@
-# The default graph of `make run`. Until the corn-field simulator lands, the input is an analytic
-# 16-ring LiDAR scan of a corn row (cornfusion::demo::RowScanSource) and the output a readable
-# per-frame summary. Two processes, so the scan crosses Fast DDS (shared memory) between them.
-#   corn launch launch_yaml/demo.yaml --duration 10 [speed_mps:=0.2]
+# The default graph of `make run`: the corn-field simulator drives the robot along an inter-row
+# (config/scenarios/drive.yaml) and publishes the RGB-D camera, the 16-line LiDAR, the IMU and the ground
+# truth; a second process receives them over Fast DDS and prints one line per LiDAR sweep. The pipeline's
+# stages join this graph as they land (recognition, fusion and ranging, stalks), replacing the summary.
+#   corn launch launch_yaml/demo.yaml --duration 10 [seed:=2] [scenario:=field_row]
 arguments:
-  speed_mps: {default: "0.1", description: "robot speed along the row [m/s]"}
-  rate_hz: {default: "10", description: "LiDAR scans per second"}
+  scenario: {default: "drive", description: "a file name of config/scenarios/ without .yaml"}
+  seed: {default: "1", description: "field, wobble and sensor-noise seed"}
+
+include:
+  - file: include/simulator.yaml
+    args: {scenario: $(arg scenario), seed: $(arg seed)}
 
 processes:
-  - name: sensors
-    components:
-      - class: cornfusion::demo::RowScanSource
-        name: lidar
-        parameters:
-          rate_hz: $(arg rate_hz)
-          speed_mps: $(arg speed_mps)
-          row_spacing_m: 0.6
-          plant_spacing_m: 0.4
   - name: perception
+    use_sim_time: true
     components:
-      - class: cornfusion::demo::ScanPrinter
+      - class: cornfusion::demo::SensorSummary
         name: summary

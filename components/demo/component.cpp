@@ -1,12 +1,22 @@
 // Demo components: RowScanSource publishes an analytic 16-ring scan of a corn row on
-// /lidar/points while "driving" along it; ScanPrinter prints one readable line per frame.
+// /lidar/points while "driving" along it; ScanPrinter prints one readable line per frame;
+// SensorSummary prints one line per LiDAR sweep about every sensor stream and the simulator's truth.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string>
+
+#include <opencv2/core.hpp>
 
 #include "cornfusion/common/point_cloud2.hpp"
 #include "cornfusion/common/time.hpp"
 #include "cornfusion/demo/row_scan.hpp"
 #include "cornfusion/runtime/registry.hpp"
+#include "corn_msgs/msg/GroundTruth.h"
+#include "cornfusion/common/image.hpp"
+#include "cornfusion/common/message_error.hpp"
+#include "sensor_msgs/msg/Image.h"
+#include "sensor_msgs/msg/Imu.h"
 #include "sensor_msgs/msg/PointCloud2.h"
 
 namespace cornfusion::demo {
@@ -109,7 +119,83 @@ class ScanPrinter : public runtime::Component {
   double first_ = -1.0;
 };
 
+/// One readable line per LiDAR sweep about everything the sensors (and the simulator's truth) published since
+/// the previous one: what `make run` prints until the pipeline's outputs replace it.
+class SensorSummary : public runtime::Component {
+ public:
+  explicit SensorSummary(const runtime::ComponentContext& ctx) : Component(ctx) {
+    const auto sensor = runtime::Qos::sensor_data();
+    subscribe<sensor_msgs::msg::Image>("/camera/color/image_raw", sensor,
+                                       [this](std::shared_ptr<const sensor_msgs::msg::Image>) { ++color_; });
+    subscribe<sensor_msgs::msg::Image>("/camera/aligned_depth_to_color/image_raw", sensor,
+                                       [this](std::shared_ptr<const sensor_msgs::msg::Image> m) { on_depth(*m); });
+    subscribe<sensor_msgs::msg::Imu>("/imu/data", sensor, [this](std::shared_ptr<const sensor_msgs::msg::Imu> m) {
+      ++imu_;
+      const auto& w = m->angular_velocity();
+      gyro_max_ = std::max(gyro_max_, std::sqrt(w.x() * w.x() + w.y() * w.y() + w.z() * w.z()));
+    });
+    subscribe<corn_msgs::msg::GroundTruth>("/ground_truth/frame", runtime::Qos::reliable(),
+                                           [this](std::shared_ptr<const corn_msgs::msg::GroundTruth> m) { on_truth(*m); });
+    subscribe<sensor_msgs::msg::PointCloud2>("/lidar/points", sensor,
+                                             [this](std::shared_ptr<const sensor_msgs::msg::PointCloud2> m) { on_lidar(*m); });
+  }
+
+ private:
+  void on_depth(const sensor_msgs::msg::Image& m) {
+    ++depth_;
+    try {
+      const cv::Mat d = common::to_mat(m);
+      if (d.type() != CV_16UC1) throw common::MessageError(common::MessageErrorCode::kUnsupportedEncoding, "depth is " + m.encoding() + ", not 16UC1");
+      depth_valid_ = static_cast<double>(cv::countNonZero(d)) / static_cast<double>(d.total());
+    } catch (const common::MessageError& e) {
+      count(std::string("malformed_") + common::to_string(e.code()));
+      logger().warn(std::string("dropped a depth image: ") + e.what());
+    }
+  }
+  void on_truth(const corn_msgs::msg::GroundTruth& m) {
+    x_m_ = m.robot_pose().position().x();
+    site_ = m.site();
+    if (m.objects().empty()) return;
+    leaves_ = stalks_ = 0;
+    nearest_stalk_m_ = -1.0;
+    for (const auto& o : m.objects()) {
+      if (o.object_class() == 1) ++leaves_;
+      if (o.object_class() != 2) continue;
+      ++stalks_;
+      if (o.visible_pixels() >= 200 && (nearest_stalk_m_ < 0.0 || o.mean_distance_m() < nearest_stalk_m_)) {
+        nearest_stalk_m_ = o.mean_distance_m();
+      }
+    }
+  }
+  void on_lidar(const sensor_msgs::msg::PointCloud2& m) {
+    count("frames_in");
+    std::size_t points = 0;
+    try {
+      points = common::PointCloud2View(m).size();
+    } catch (const common::MessageError& e) {
+      count(std::string("malformed_") + common::to_string(e.code()));
+      logger().warn(std::string("dropped a malformed cloud: ") + e.what());
+      return;
+    }
+    const double t = common::to_seconds(m.header().stamp());
+    std::printf("t=%6.2fs  robot x %6.3f m%s | lidar %5zu pts | camera %2d colour %2d depth (%3.0f %% valid) | imu %3d (|w| <= %.3f rad/s)"
+                " | truth in view: %2d leaves %2d stalks, nearest stalk %s\n",
+                t, x_m_, site_ > 0 ? (" site " + std::to_string(site_)).c_str() : "", points, color_, depth_,
+                100.0 * depth_valid_, imu_, gyro_max_, leaves_, stalks_,
+                nearest_stalk_m_ < 0.0 ? "-" : (std::to_string(nearest_stalk_m_).substr(0, 5) + " m").c_str());
+    std::fflush(stdout);
+    color_ = depth_ = imu_ = 0;
+    gyro_max_ = 0.0;
+  }
+
+  int color_ = 0, depth_ = 0, imu_ = 0;
+  double depth_valid_ = 0.0, gyro_max_ = 0.0, x_m_ = 0.0, nearest_stalk_m_ = -1.0;
+  uint32_t site_ = 0;
+  int leaves_ = 0, stalks_ = 0;
+};
+
 }  // namespace cornfusion::demo
 
 CORNFUSION_REGISTER_COMPONENT(cornfusion::demo::RowScanSource)
 CORNFUSION_REGISTER_COMPONENT(cornfusion::demo::ScanPrinter)
+CORNFUSION_REGISTER_COMPONENT(cornfusion::demo::SensorSummary)

@@ -153,7 +153,7 @@ int render(tools::Args& args) {
   if (!bev.empty()) viz::write_png(base + "lidar_bev.png", bev);
   viz::TileOptions topt;
   topt.columns = 2;
-  topt.cell_width_px = 640;
+  topt.cell_width_px = 480;
   viz::write_png(base + "sheet.png", viz::tile_images(tiles, topt));
 
   std::size_t leaf_px = 0;
