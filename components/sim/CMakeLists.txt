@@ -13,7 +13,7 @@ cornfusion_library(cornfusion_sim_sensors
 # Embree 3 scene implementing RayCaster (scene.hpp). Embree stays out of the public headers.
 find_package(embree 3 REQUIRED)
 cornfusion_library(cornfusion_sim_scene
-  SOURCES src/field.cpp src/mesh.cpp src/scene.cpp
+  SOURCES src/field.cpp src/mesh.cpp src/scene.cpp src/raster.cpp src/shadow_map.cpp
   DEPS Eigen3::Eigen
   PRIVATE_DEPS embree)
 # ---- end field model and Embree scene ------------------------------------------------------------

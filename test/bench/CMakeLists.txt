@@ -45,3 +45,16 @@ target_link_libraries(bench_sim_sensors PRIVATE cornfusion_sim_sensors benchmark
 target_include_directories(bench_sim_sensors PRIVATE ${PROJECT_SOURCE_DIR}/test/sim)
 add_dependencies(benchmarks bench_sim_sensors)
 # ---- end simulator sensor models -------------------------------------------------------------------
+
+# ---- simulator whole frames (cornfusion_sim_scene + cornfusion_sim_sensors) ----------------------------
+# Per-frame thread CPU time of the camera (Embree rays vs raster + shadow map), the LiDAR sweep and the
+# IMU over the default field, and the rig's simulated seconds per wall second on one core.
+add_executable(bench_sim_frame EXCLUDE_FROM_ALL bench_sim_frame.cpp)
+target_link_libraries(bench_sim_frame PRIVATE cornfusion_sim_scene cornfusion_sim_sensors cornfusion_warnings)
+add_dependencies(benchmarks bench_sim_frame)
+# ---- end simulator whole frames --------------------------------------------------------------------
+
+# The whole simulated rig (camera + LiDAR + IMU) in sim seconds per CPU second, per sensor.
+add_executable(bench_sim_rig EXCLUDE_FROM_ALL bench_sim_rig.cpp)
+target_link_libraries(bench_sim_rig PRIVATE cornfusion_sim cornfusion_warnings)
+add_dependencies(benchmarks bench_sim_rig)

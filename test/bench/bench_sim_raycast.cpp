@@ -1,6 +1,7 @@
 // Ray casting the default corn field with Embree, one thread: rays per second for a camera frame
-// (640×480, the D435 colour FOV 69°×42°) and a LiDAR sweep (16 rings × 1800), per trace mode, one
-// geometry per object vs all merged; plus field generation, meshing, BVH build and one-leaf update.
+// (640×480, the D435 colour FOV 69°×42°) and a LiDAR sweep (16 rings × 1800; in firing order and ring
+// by ring), per trace mode, one geometry per object vs all merged; the camera frame also through the
+// raster (rasterize + resolve); plus field generation, meshing, BVH build and one-leaf update.
 // The budget: camera 30 Hz + LiDAR 10 Hz at ≥ 1.5× real time on one core
 // → ≥ 1.5 · (30 · 307200 + 10 · 28800) ≈ 14.3 M rays/s, before shading and noise.
 #include <benchmark/benchmark.h>
@@ -91,6 +92,38 @@ const Rays& lidar_rays() {
   return rays;
 }
 
+/// The pinhole view of make_camera_rays() (for the raster).
+PinholeView camera_view() {
+  const int w = 640, h = 480;
+  PinholeView v;
+  v.width = w;
+  v.height = h;
+  v.fx_px = (w / 2.0) / std::tan(69.0 / 2.0 * kPi / 180.0);
+  v.fy_px = (h / 2.0) / std::tan(42.0 / 2.0 * kPi / 180.0);
+  v.cx_px = w / 2.0 - 0.5;
+  v.cy_px = h / 2.0 - 0.5;
+  v.R_world_optical = Eigen::AngleAxisd(10.0 * kPi / 180.0, Eigen::Vector3d::UnitY()) *
+                      (Eigen::Matrix3d() << 0, 0, 1, -1, 0, 0, 0, -1, 0).finished();
+  v.origin_world = Eigen::Vector3d(1.0, 0.0, 0.30);
+  return v;
+}
+
+/// The LiDAR rays ring by ring (1800 consecutive azimuths of one ring), as SpinningLidar casts them.
+const Rays& lidar_rays_by_ring() {
+  static const Rays rays = [] {
+    const Rays& fired = lidar_rays();
+    Rays r;
+    for (std::size_t ring = 0; ring < 16; ++ring) {
+      for (std::size_t a = 0; a < 1800; ++a) {
+        r.origins.push_back(fired.origins[a * 16 + ring]);
+        r.directions.push_back(fired.directions[a * 16 + ring]);
+      }
+    }
+    return r;
+  }();
+  return rays;
+}
+
 const EmbreeScene& scene(TraceMode mode, bool merged, bool coherent) {
   static std::unique_ptr<EmbreeScene> scenes[5][2][2];
   auto& s = scenes[static_cast<int>(mode)][merged ? 1 : 0][coherent ? 1 : 0];
@@ -124,6 +157,33 @@ void run_rays(benchmark::State& state, const Rays& rays, float max_range) {
 }
 
 void BM_CameraFrame(benchmark::State& state) { run_rays(state, camera_rays(), 10.0f); }
+void BM_LidarSweepByRing(benchmark::State& state) { run_rays(state, lidar_rays_by_ring(), 150.0f); }
+
+/// The same camera rays answered by rasterize() + resolve() (row-major pixels, 16-row bands as
+/// RgbdCamera resolves them); the counter `agree` is the fraction of rays with Embree's instance id.
+void BM_CameraFrameRaster(benchmark::State& state) {
+  const EmbreeScene& s = scene(TraceMode::kAuto, false, true);
+  const Rays& rays = camera_rays();
+  const PinholeView view = camera_view();
+  std::vector<uint32_t> keys(rays.origins.size());
+  std::vector<RayHit> hits(rays.origins.size());
+  constexpr std::size_t kBand = 640 * 16;
+  for (auto _ : state) {
+    s.rasterize(view, 10.0f, keys.data());
+    for (std::size_t i0 = 0; i0 < keys.size(); i0 += kBand) {
+      s.resolve(rays.origins.data() + i0, rays.directions.data() + i0, keys.data() + i0, kBand, 10.0f, hits.data() + i0);
+    }
+    benchmark::DoNotOptimize(hits.data());
+  }
+  std::vector<RayHit> ref(rays.origins.size());
+  s.cast(rays.origins.data(), rays.directions.data(), rays.origins.size(), 10.0f, ref.data());
+  std::size_t same = 0;
+  for (std::size_t i = 0; i < ref.size(); ++i) same += ref[i].instance_id == hits[i].instance_id;
+  state.counters["rays_per_s"] =
+      benchmark::Counter(static_cast<double>(rays.origins.size()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["agree"] = static_cast<double>(same) / static_cast<double>(ref.size());
+}
+BENCHMARK(BM_CameraFrameRaster)->Unit(benchmark::kMillisecond);
 void BM_CameraFrameTiled(benchmark::State& state) { run_rays(state, camera_rays_tiled(), 10.0f); }
 void BM_LidarSweep(benchmark::State& state) { run_rays(state, lidar_rays(), 150.0f); }
 
@@ -139,6 +199,7 @@ void modes(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_CameraFrame)->Apply(modes);
 BENCHMARK(BM_CameraFrameTiled)->Args({3, 0, 1})->Args({4, 0, 1})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LidarSweep)->Apply(modes);
+BENCHMARK(BM_LidarSweepByRing)->Args({4, 0, 1})->Args({1, 0, 1})->Unit(benchmark::kMillisecond);
 
 void BM_GenerateField(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(generate_field(FieldParams{}));

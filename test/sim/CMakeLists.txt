@@ -7,6 +7,7 @@ target_include_directories(test_sim_sensors PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 # ---- field model and Embree scene (cornfusion_sim_scene) -----------------------------------------
 cornfusion_gtest(test_sim_scene SOURCES test_sim_scene.cpp DEPS cornfusion_sim_scene)
+cornfusion_gtest(test_sim_raster SOURCES test_sim_raster.cpp DEPS cornfusion_sim_scene cornfusion_sim_sensors)
 # ---- end field model and Embree scene ------------------------------------------------------------
 
 # ---- simulator component (cornfusion_sim_components) ---------------------------------------------

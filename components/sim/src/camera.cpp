@@ -82,9 +82,15 @@ const std::array<uint8_t, 4096>& srgb_table() {
   return table;
 }
 
-inline float srgb_encode(const std::array<uint8_t, 4096>& table, float linear) {
+inline uint8_t srgb_index(const std::array<uint8_t, 4096>& table, float linear) {
   const float c = std::clamp(linear, 0.0f, 1.0f);
-  return static_cast<float>(table[static_cast<std::size_t>(static_cast<int>(c * 4095.0f + 0.5f))]);
+  return table[static_cast<std::size_t>(static_cast<int>(c * 4095.0f + 0.5f))];
+}
+
+/// 8-bit value + fixed-point noise (1/256 DN), rounded half up and clamped to [0, 255].
+inline uint8_t add_noise(uint8_t value, int32_t noise_fp) {
+  const int32_t v = ((static_cast<int32_t>(value) << 8) + noise_fp + 128) >> 8;  // arithmetic shift: floor
+  return static_cast<uint8_t>(std::min(std::max(v, 0), 255));
 }
 
 void validate_light(const Illumination& l) {
@@ -189,7 +195,51 @@ RgbdCamera::RgbdCamera(const CameraParams& params) : params_(params) {
   }
   pixel_cast_.resize(cast_pixel_.size());
   for (std::size_t k = 0; k < cast_pixel_.size(); ++k) pixel_cast_[cast_pixel_[k]] = static_cast<uint32_t>(k);
+  const float* normal_table = detail::normal_quantile_table();
+  color_noise_fp_.resize(4096);
+  for (std::size_t k = 0; k < color_noise_fp_.size(); ++k)
+    color_noise_fp_[k] = static_cast<int32_t>(std::lround(256.0 * params_.color_noise_std * static_cast<double>(normal_table[k])));
 }
+
+namespace {
+
+/// Per-thread buffers of render(), kept from frame to frame (no allocation or page faults per frame).
+struct CameraScratch {
+  std::vector<uint32_t> keys;
+  std::vector<Eigen::Vector3f> origins, dirs, so, sd, receiver;
+  std::vector<RayHit> hits;
+  std::vector<uint32_t> shadow_index;
+  std::vector<uint8_t> blocked;
+  std::vector<float> visibility, cos_incidence;
+  std::vector<float> z_measurable;  ///< true depth where measurable (in [min_z, max_z]), else -1
+};
+
+CameraScratch& camera_scratch() {
+  thread_local CameraScratch s;
+  return s;
+}
+
+/// sigma_of() in float, for the per-pixel loop.
+struct DepthSigma {
+  float k, min_z, max_z, near_end, inv_band, gain;
+  explicit DepthSigma(const DepthNoiseParams& d)
+      : k(static_cast<float>(d.rms_k_per_m)), min_z(static_cast<float>(d.min_z_m)), max_z(static_cast<float>(d.max_z_m)),
+        near_end(static_cast<float>(d.min_z_m + d.near_band_m)), inv_band(static_cast<float>(1.0 / d.near_band_m)),
+        gain(static_cast<float>(d.near_gain)) {}
+  float operator()(float z) const {
+    if (!(z >= min_z && z <= max_z)) return 0.0f;
+    float sigma = k * z * z;
+    if (z < near_end) {
+      const float x = (near_end - z) * inv_band;
+      sigma *= 1.0f + gain * x * x;
+    }
+    return sigma;
+  }
+};
+
+constexpr float kInv2To24 = 1.0f / 16777216.0f;
+
+}  // namespace
 
 RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_world_camera_optical,
                              const Illumination& light, std::mt19937_64& rng) const {
@@ -208,7 +258,12 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
   f.instance_id.create(H, W, CV_32SC1);
   f.object_class.create(H, W, CV_8UC1);
   f.true_depth_m.create(H, W, CV_32FC1);
-  std::vector<float> cos_incidence(n, 1.0f);
+  CameraScratch& buf = camera_scratch();
+  buf.cos_incidence.resize(n);  // written for every hit; read only where there is one
+  buf.z_measurable.resize(n);
+  float* z_measurable = buf.z_measurable.data();
+  const auto min_z = static_cast<float>(dp.min_z_m);
+  const auto max_z = static_cast<float>(dp.max_z_m);
 
   const Eigen::Matrix3f R = T_world_camera_optical.linear().cast<float>();
   const Eigen::Vector3f origin = T_world_camera_optical.translation().cast<float>();
@@ -224,26 +279,68 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
   const float sky = exposure * (ambient + 0.5f * sun_e);
   const std::array<int8_t, 256 * 256>& lattice = lattice_table();
   const std::array<uint8_t, 4096>& srgb = srgb_table();
+  const float* normal_table = detail::normal_quantile_table();
+  const auto max_range = static_cast<float>(params_.max_ray_range_m);
+  std::array<uint8_t, 3> sky_dn{};
+  for (std::size_t c = 0; c < 3; ++c) sky_dn[c] = srgb_index(srgb, kSkyRadiance[c] * sky);
+  const int32_t* noise_fp = color_noise_fp_.data();
 
-  // ---- pass 1, in bands of rows (small buffers that stay in cache): primary rays, shadow rays,
-  // ground-truth images, colour. The band's buffers (dirs, hits, visibility) are in cast order
-  // (tiles); the images are filled in pixel order (which fixes the order of the per-pixel draws).
+  // ---- the fast path: the whole view rasterised, shadows from the scene's shadow map
+  const RasterCaster* raster_scene = params_.visibility == CameraVisibility::kRaster ||
+                                             params_.shadow_method == ShadowMethod::kShadowMap
+                                         ? dynamic_cast<const RasterCaster*>(&scene)
+                                         : nullptr;
+  const bool use_map = raster_scene != nullptr && params_.shadow_method == ShadowMethod::kShadowMap;
+  bool raster = false;
+  if (raster_scene != nullptr && params_.visibility == CameraVisibility::kRaster) {
+    PinholeView view;
+    view.width = W;
+    view.height = H;
+    view.fx_px = intrinsics_.fx_px;
+    view.fy_px = intrinsics_.fy_px;
+    view.cx_px = intrinsics_.cx_px;
+    view.cy_px = intrinsics_.cy_px;
+    view.R_world_optical = T_world_camera_optical.linear();
+    view.origin_world = T_world_camera_optical.translation();
+    buf.keys.resize(n);
+    raster = raster_scene->rasterize(view, max_range, buf.keys.data());
+  }
+
+  // ---- pass 1, in bands of rows (small buffers that stay in cache): primary hits, shadows,
+  // ground-truth images, colour. With rays the band's buffers (dirs, hits, visibility) are in cast
+  // order (4 x 4 tiles), with the raster in pixel order; the images are filled in pixel order (which
+  // fixes the order of the per-pixel draws).
   const std::size_t band = static_cast<std::size_t>(kBandRows) * Wz;
-  std::vector<Eigen::Vector3f> origins(band, origin), dirs(band), so(band), sd(band, sun);
-  std::vector<RayHit> hits(band);
-  std::vector<uint8_t> blocked(band);
-  std::vector<uint32_t> shadow_index(band);
-  std::vector<float> visibility(band);
+  buf.origins.assign(band, origin);
+  buf.dirs.resize(band);
+  buf.so.resize(band);
+  buf.sd.assign(band, sun);
+  buf.receiver.resize(band);
+  buf.hits.resize(band);
+  buf.shadow_index.resize(band);
+  buf.blocked.resize(band);
+  buf.visibility.resize(band);
+  Eigen::Vector3f* dirs = buf.dirs.data();
+  RayHit* hits = buf.hits.data();
+  float* visibility = buf.visibility.data();
+  float* cos_incidence = buf.cos_incidence.data();
+  uint32_t last_id = 0;
+  float last_id_var = static_cast<float>(detail::hash_u32(0)) * (2.0f / 4294967295.0f) - 1.0f;
   for (int v0 = 0; v0 < H; v0 += kBandRows) {
     const std::size_t i0 = static_cast<std::size_t>(v0) * Wz;
     const std::size_t m = static_cast<std::size_t>(std::min(kBandRows, H - v0)) * Wz;
     const uint32_t* order = cast_pixel_.data() + i0;
     const uint32_t* inverse = pixel_cast_.data() + i0;
     const auto i0u = static_cast<uint32_t>(i0);
-    for (std::size_t k = 0; k < m; ++k) dirs[k] = R * rays_optical_[order[k]];
-    scene.cast(origins.data(), dirs.data(), m, static_cast<float>(params_.max_ray_range_m), hits.data());
+    if (raster) {
+      for (std::size_t k = 0; k < m; ++k) dirs[k] = R * rays_optical_[i0 + k];
+      raster_scene->resolve(buf.origins.data(), dirs, buf.keys.data() + i0, m, max_range, hits);
+    } else {
+      for (std::size_t k = 0; k < m; ++k) dirs[k] = R * rays_optical_[order[k]];
+      scene.cast(buf.origins.data(), dirs, m, max_range, hits);
+    }
 
-    std::fill(visibility.begin(), visibility.begin() + static_cast<std::ptrdiff_t>(m), 1.0f);
+    std::fill(visibility, visibility + m, 1.0f);
     if (shadows) {
       std::size_t ns = 0;
       for (std::size_t j = 0; j < m; ++j) {
@@ -253,11 +350,16 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
         if (!(c > 0.0f || (c < 0.0f && h.object_class == kClassLeaf && transl > 0.0f))) continue;
         const float side = c > 0.0f ? 1.0f : -1.0f;
         const float eps = 2e-3f + 1e-4f * h.distance_m;
-        so[ns] = origin + dirs[j] * h.distance_m + h.normal_world * (side * eps) + sun * eps;
-        shadow_index[ns++] = static_cast<uint32_t>(j);
+        buf.so[ns] = origin + dirs[j] * h.distance_m + h.normal_world * (side * eps) + sun * eps;
+        if (use_map) buf.receiver[ns] = h.normal_world * side;
+        buf.shadow_index[ns++] = static_cast<uint32_t>(j);
       }
-      if (ns > 0) scene.occluded(so.data(), sd.data(), ns, 1000.0f, blocked.data());
-      for (std::size_t k = 0; k < ns; ++k) visibility[shadow_index[k]] = blocked[k] != 0 ? 0.0f : 1.0f;
+      if (ns > 0 && use_map) {
+        raster_scene->occluded_parallel(sun, buf.so.data(), buf.receiver.data(), ns, 1000.0f, buf.blocked.data());
+      } else if (ns > 0) {
+        scene.occluded(buf.so.data(), buf.sd.data(), ns, 1000.0f, buf.blocked.data());
+      }
+      for (std::size_t k = 0; k < ns; ++k) visibility[buf.shadow_index[k]] = buf.blocked[k] != 0 ? 0.0f : 1.0f;
     }
 
     auto* id_row = f.instance_id.ptr<int32_t>(v0);
@@ -265,17 +367,20 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
     auto* z_row = f.true_depth_m.ptr<float>(v0);
     auto* rgb_row = f.rgb8.ptr<uint8_t>(v0);
     for (std::size_t j = 0; j < m; ++j) {
-      const std::size_t k = inverse[j] - i0u;
+      const std::size_t k = raster ? j : inverse[j] - i0u;
       const RayHit& h = hits[k];
-      const Eigen::Vector3f& dir = dirs[k];
-      std::array<float, 3> L{};
+      std::array<uint8_t, 3> dn;
       if (!h.hit) {
         z_row[j] = 0.0f;
+        z_measurable[i0 + j] = -1.0f;
         id_row[j] = 0;
         cls_row[j] = 0;
-        for (std::size_t c = 0; c < 3; ++c) L[c] = kSkyRadiance[c] * sky;
+        dn = sky_dn;
       } else {
-        z_row[j] = h.distance_m * rays_optical_[i0 + j].z();
+        const Eigen::Vector3f& dir = dirs[k];
+        const float z = h.distance_m * rays_optical_[i0 + j].z();
+        z_row[j] = z;
+        z_measurable[i0 + j] = z > 0.0f && z >= min_z && z <= max_z ? z : -1.0f;
         id_row[j] = static_cast<int32_t>(h.instance_id);
         cls_row[j] = h.object_class;
         cos_incidence[i0 + j] = std::fabs(h.normal_world.dot(dir));
@@ -283,8 +388,11 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
         const std::array<float, 3>& albedo = h.object_class == kClassLeaf    ? kLeafAlbedo
                                              : h.object_class == kClassStalk ? kStalkAlbedo
                                                                              : kSoilAlbedo;
-        const float id_var = static_cast<float>(detail::hash_u32(h.instance_id)) * (2.0f / 4294967295.0f) - 1.0f;
-        float scale = 1.0f + (plant ? tint : 0.5f * tint) * id_var;
+        if (h.instance_id != last_id) {
+          last_id = h.instance_id;
+          last_id_var = static_cast<float>(detail::hash_u32(h.instance_id)) * (2.0f / 4294967295.0f) - 1.0f;
+        }
+        float scale = 1.0f + (plant ? tint : 0.5f * tint) * last_id_var;
         if (!plant && tex > 0.0f) {
           const Eigen::Vector3f p = origin + dir * h.distance_m;
           const float t = 0.6f * value_noise(lattice, p.x(), p.y(), 1.0f / 0.015f, 17u) +
@@ -300,39 +408,54 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
         }
         const float sky_light = ambient * (0.6f + 0.4f * std::max(0.0f, h.normal_world.z()));
         const float e = exposure * scale * (sky_light + direct);
-        for (std::size_t c = 0; c < 3; ++c) L[c] = albedo[c] * e;
+        for (std::size_t c = 0; c < 3; ++c) dn[c] = srgb_index(srgb, albedo[c] * e);
       }
-      for (std::size_t c = 0; c < 3; ++c) {
-        float dn = srgb_encode(srgb, L[c]);
-        if (cnoise > 0.0f) dn += cnoise * detail::approx_normal(fast);
-        rgb_row[3 * j + c] = static_cast<uint8_t>(std::clamp(dn, 0.0f, 255.0f) + 0.5f);
+      uint8_t* px = rgb_row + 3 * j;
+      if (cnoise > 0.0f) {
+        // Three table normals (12 bits each) from one draw, in 1/256 DN.
+        const uint64_t r = fast();
+        px[0] = add_noise(dn[0], noise_fp[r >> 52]);
+        px[1] = add_noise(dn[1], noise_fp[(r >> 40) & 4095u]);
+        px[2] = add_noise(dn[2], noise_fp[(r >> 28) & 4095u]);
+      } else {
+        px[0] = dn[0];
+        px[1] = dn[1];
+        px[2] = dn[2];
       }
     }
   }
 
-  // ---- pass 2: depth (needs the neighbours' true depths for the edge effects)
-  const auto* z_true = f.true_depth_m.ptr<float>(0);
-  const auto min_z = static_cast<float>(dp.min_z_m);
-  const auto max_z = static_cast<float>(dp.max_z_m);
-  auto measurable = [min_z, max_z](float z) { return z > 0.0f && z >= min_z && z <= max_z; };
-  const double cos_start = std::cos(detail::deg_to_rad(dp.grazing_start_deg));
+  // ---- pass 2: depth (needs the neighbours' true depths for the edge effects). One draw per
+  // measurable pixel: bits 40..63 decide the dropout, 16..39 the edge effect, 0..11 the noise; a
+  // flying pixel takes a second draw for its depth.
+  const float* z_true = z_measurable;  // the true depth, -1 where not measurable
+  const auto inv_cos_start = static_cast<float>(1.0 / std::cos(detail::deg_to_rad(dp.grazing_start_deg)));
+  const auto p0 = static_cast<float>(dp.dropout_base);
+  const auto p2 = static_cast<float>(dp.dropout_per_m2);
+  const auto jump_abs = static_cast<float>(dp.edge_jump_abs_m);
+  const auto jump_rel = static_cast<float>(dp.edge_jump_rel);
+  const auto p_flying = static_cast<float>(dp.flying_pixel_probability);
+  const auto p_edge_dropout = static_cast<float>(dp.edge_dropout_probability);
+  const DepthSigma sigma_of_z(dp);
   auto* out = f.depth_mm.ptr<uint16_t>(0);
-  const float* normal_table = detail::normal_quantile_table();
   for (int v = 0; v < H; ++v) {
     for (int u = 0; u < W; ++u) {
       const std::size_t i = static_cast<std::size_t>(v) * Wz + static_cast<std::size_t>(u);
       out[i] = 0;
       const float z = z_true[i];
-      if (!measurable(z)) continue;
-      bool valid = detail::uniform01(fast) >= dropout_from_cos(dp, static_cast<double>(z),
-                                                                static_cast<double>(cos_incidence[i]), cos_start);
+      if (z < 0.0f) continue;
+      const uint64_t r = fast();
+      const float p_range = std::min(p0 + p2 * z * z, 1.0f);
+      const float p_graze = std::clamp(1.0f - cos_incidence[i] * inv_cos_start, 0.0f, 1.0f);
+      const float p_hole = 1.0f - (1.0f - p_range) * (1.0f - p_graze);
+      bool valid = static_cast<float>(r >> 40) * kInv2To24 >= p_hole;
       // Edges: the neighbour with the largest depth jump, and whether any neighbour has no return.
       float jump = 0.0f;
       bool next_to_nothing = false;
-      const float threshold = static_cast<float>(dp.edge_jump_abs_m + dp.edge_jump_rel * static_cast<double>(z));
+      const float threshold = jump_abs + jump_rel * z;
       auto look = [&](std::size_t j) {
         const float zj = z_true[j];
-        if (!measurable(zj)) {
+        if (zj < 0.0f) {
           next_to_nothing = true;
           return;
         }
@@ -343,18 +466,17 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
       if (u + 1 < W) look(i + 1);
       if (v > 0) look(i - Wz);
       if (v + 1 < H) look(i + Wz);
-      double z_meas = static_cast<double>(z);
+      float z_meas = z;
+      const float u_edge = static_cast<float>((r >> 16) & 0xFFFFFFu) * kInv2To24;
       if (jump != 0.0f) {
-        if (detail::uniform01(fast) < dp.flying_pixel_probability) {
-          z_meas += detail::uniform01(fast) * static_cast<double>(jump);
-        }
+        if (u_edge < p_flying) z_meas += static_cast<float>(fast() >> 40) * kInv2To24 * jump;
       } else if (next_to_nothing) {
-        if (detail::uniform01(fast) < dp.edge_dropout_probability) valid = false;
+        if (u_edge < p_edge_dropout) valid = false;
       }
       if (!valid) continue;
-      z_meas += sigma_of(dp, z_meas) * static_cast<double>(normal_table[fast() >> 52]);  // = table_normal
-      const double mm = z_meas * 1000.0 + 0.5;
-      if (mm >= 1.0 && mm < 65536.0) out[i] = static_cast<uint16_t>(mm);
+      z_meas += sigma_of_z(z_meas) * normal_table[r & 4095u];
+      const float mm = z_meas * 1000.0f + 0.5f;
+      if (mm >= 1.0f && mm < 65536.0f) out[i] = static_cast<uint16_t>(mm);
     }
   }
   return f;

@@ -96,8 +96,26 @@ LidarScan SpinningLidar::scan(const RayCaster& scene, const Eigen::Isometry3d& T
       dirs[cc * rings + r] = (R * beams_lidar_[cc * rings + r]).normalized().cast<float>();
     }
   }
+  // Cast ring by ring (consecutive columns of one ring are nearly parallel: coherent packets), in
+  // batches that stay in cache; the hits go back to firing order.
   std::vector<RayHit> hits(n);
-  scene.cast(origins.data(), dirs.data(), n, static_cast<float>(params_.max_range_m), hits.data());
+  {
+    constexpr std::size_t kBatch = 1024;
+    std::vector<Eigen::Vector3f> bo(kBatch), bd(kBatch);
+    std::vector<RayHit> bh(kBatch);
+    const auto cols = static_cast<std::size_t>(columns_);
+    for (std::size_t r = 0; r < rings; ++r) {
+      for (std::size_t c0 = 0; c0 < cols; c0 += kBatch) {
+        const std::size_t m = std::min(kBatch, cols - c0);
+        for (std::size_t k = 0; k < m; ++k) {
+          bo[k] = origins[(c0 + k) * rings + r];
+          bd[k] = dirs[(c0 + k) * rings + r];
+        }
+        scene.cast(bo.data(), bd.data(), m, static_cast<float>(params_.max_range_m), bh.data());
+        for (std::size_t k = 0; k < m; ++k) hits[(c0 + k) * rings + r] = bh[k];
+      }
+    }
+  }
 
   const bool at_end = params_.stamp == ScanStamp::kEnd;
   const Eigen::Isometry3d T_stamp_world = (at_end ? T_world_lidar_end : T_world_lidar_start).inverse();

@@ -7,10 +7,15 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <unordered_map>
 #include <utility>
+
+#include "cornfusion/sim/raster.hpp"
+#include "cornfusion/sim/shadow_map.hpp"
 
 namespace cornfusion::sim {
 namespace {
@@ -52,6 +57,7 @@ struct Geometry {
   bool smooth = false;        // options.smooth_normals && the mesh has normals
   // Per triangle, its three vertex normals side by side: one cache line per hit instead of four loads.
   std::vector<std::array<Eigen::Vector3f, 3>> corner_normals;
+  Eigen::AlignedBox3f box;    // of the mesh's vertices (empty for an empty mesh)
 
   void set(const TriangleMesh& m, bool smooth_normals);
 };
@@ -69,6 +75,8 @@ void Geometry::set(const TriangleMesh& m, bool smooth_normals) {
     object_class = m.object_classes[0];
     plant_id = m.plant_ids[0];
   }
+  box.setEmpty();
+  for (const auto& p : m.vertices_world) box.extend(p);
   smooth = smooth_normals && !m.normals_world.empty();
   corner_normals.clear();
   if (smooth) {
@@ -80,6 +88,26 @@ void Geometry::set(const TriangleMesh& m, bool smooth_normals) {
 
 }  // namespace
 
+namespace {
+/// One Embree ray from `origin` along the unit `direction`, up to `max_range_m`.
+RTCRay single_ray(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction, float max_range_m) {
+  RTCRay ray;
+  ray.org_x = origin.x();
+  ray.org_y = origin.y();
+  ray.org_z = origin.z();
+  ray.dir_x = direction.x();
+  ray.dir_y = direction.y();
+  ray.dir_z = direction.z();
+  ray.tnear = 0.0f;
+  ray.tfar = max_range_m;
+  ray.time = 0.0f;
+  ray.mask = 0xFFFFFFFFu;
+  ray.id = 0;
+  ray.flags = 0;
+  return ray;
+}
+}  // namespace
+
 struct EmbreeScene::Impl {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
@@ -89,6 +117,20 @@ struct EmbreeScene::Impl {
   std::vector<Geometry> geometries;                  // index = Embree geomID
   std::unordered_map<uint32_t, unsigned> by_instance;  // instance id → geomID (single-instance meshes)
   std::size_t triangles = 0;
+  TriangleRaster raster;                             // objects = geomIDs (options.raster)
+  // Per raster key: the triangle as resolve() needs it (one record, two cache lines, per pixel).
+  struct KeyTriangle {
+    Eigen::Vector3f v0, e1, e2;  // e1 = v1 - v0, e2 = v2 - v0
+    std::array<Eigen::Vector3f, 3> corner_normals;
+    uint32_t geom = 0, prim = 0;
+  };
+  std::vector<KeyTriangle> key_triangles;
+  Eigen::AlignedBox3f bounds;                        // of every mesh the scene has held
+  // The sun shadow map (options.shadow_map.texel_m > 0), built on first use; shared so a query can
+  // go on without the lock while another thread (re)builds it.
+  mutable std::mutex map_mutex;
+  mutable std::shared_ptr<SunShadowMap> map;
+  mutable Eigen::Vector3f map_direction = Eigen::Vector3f::Zero();  // as asked (the map's key)
 
   std::vector<RTCGeometry> handles;                  // index = geomID
   ~Impl() {
@@ -145,6 +187,34 @@ struct EmbreeScene::Impl {
   void commit() {
     rtcCommitScene(scene);
     check_device(device, "rtcCommitScene");
+  }
+
+  /// Commits the raster and rebuilds key_triangles to match its keys.
+  void commit_raster() {
+    raster.commit();
+    key_triangles.resize(raster.slot_count());
+    for (std::size_t k = 0; k < key_triangles.size(); ++k) {
+      const TriangleRaster::Slot slot = raster.slot(static_cast<uint32_t>(k));
+      const Geometry& g = geometries[slot.object];
+      const auto& t = g.mesh.triangles[slot.triangle];
+      KeyTriangle& kt = key_triangles[k];
+      kt.v0 = g.mesh.vertices_world[t[0]];
+      kt.e1 = g.mesh.vertices_world[t[1]] - kt.v0;
+      kt.e2 = g.mesh.vertices_world[t[2]] - kt.v0;
+      if (g.smooth) kt.corner_normals = g.corner_normals[slot.triangle];
+      kt.geom = slot.object;
+      kt.prim = slot.triangle;
+    }
+  }
+
+  /// A miss as cast() reports it.
+  static void miss(float max_range, RayHit& hit) {
+    hit.hit = false;
+    hit.distance_m = max_range;
+    hit.normal_world = Eigen::Vector3f::UnitZ();
+    hit.instance_id = 0;
+    hit.object_class = 0;
+    hit.plant_id = 0;
   }
 
   // Fills `hit` from Embree's answer for one ray.
@@ -225,6 +295,34 @@ struct EmbreeScene::Impl {
     }
   }
 
+  /// occluded() with the coherence hint given (scattered left-over rays run faster as incoherent).
+  void occlude(const Eigen::Vector3f* o, const Eigen::Vector3f* d, std::size_t n, float max_range, uint8_t* blocked,
+               bool coherent) const {
+    if (n == 0) return;
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    switch (mode) {
+      case TraceMode::kPacket4:
+        occluded_packets<4, RTCRay4>(o, d, n, max_range, blocked, &ctx, rtcOccluded4);
+        return;
+      case TraceMode::kPacket8:
+        occluded_packets<8, RTCRay8>(o, d, n, max_range, blocked, &ctx, rtcOccluded8);
+        return;
+      case TraceMode::kPacket16:
+        occluded_packets<16, RTCRay16>(o, d, n, max_range, blocked, &ctx, rtcOccluded16);
+        return;
+      case TraceMode::kAuto:
+      case TraceMode::kSingle:
+        break;
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      RTCRay ray = single_ray(o[i], d[i], max_range);
+      rtcOccluded1(scene, &ctx, &ray);
+      blocked[i] = ray.tfar < 0.0f ? 1 : 0;
+    }
+  }
+
   template <int N, typename RayN, typename OccludedN>
   void occluded_packets(const Eigen::Vector3f* o, const Eigen::Vector3f* d, std::size_t n, float max_range,
                         uint8_t* blocked, RTCIntersectContext* ctx, OccludedN occluded) const {
@@ -258,11 +356,23 @@ struct EmbreeScene::Impl {
 EmbreeScene::EmbreeScene(const std::vector<TriangleMesh>& meshes, const EmbreeSceneOptions& options)
     : impl_(std::make_unique<Impl>()) {
   Impl& s = *impl_;
+  s.bounds.setEmpty();
   s.options = options;
   s.quality = parse_quality(options.build_quality);
   if (options.build_threads < 1)
     throw std::invalid_argument("EmbreeSceneOptions.build_threads must be >= 1, got " +
                                 std::to_string(options.build_threads));
+  const ShadowMapParams& mp = options.shadow_map;
+  if (!(std::isfinite(mp.texel_m) && mp.texel_m >= 0.0f))
+    throw std::invalid_argument("EmbreeSceneOptions.shadow_map.texel_m must be >= 0, got " + std::to_string(mp.texel_m));
+  if (!(std::isfinite(mp.bias_m) && mp.bias_m >= 0.0f))
+    throw std::invalid_argument("EmbreeSceneOptions.shadow_map.bias_m must be >= 0, got " + std::to_string(mp.bias_m));
+  if (!(mp.min_receiver_cos >= 0.0f && mp.min_receiver_cos <= 1.0f))
+    throw std::invalid_argument("EmbreeSceneOptions.shadow_map.min_receiver_cos must be in [0, 1], got " +
+                                std::to_string(mp.min_receiver_cos));
+  if (!(mp.edge_margin >= 0.0f && mp.edge_margin <= 0.5f))
+    throw std::invalid_argument("EmbreeSceneOptions.shadow_map.edge_margin must be in [0, 0.5], got " +
+                                std::to_string(mp.edge_margin));
   for (const auto& m : meshes) m.check();
 
   const std::string config = "threads=" + std::to_string(options.build_threads);
@@ -306,30 +416,14 @@ EmbreeScene::EmbreeScene(const std::vector<TriangleMesh>& meshes, const EmbreeSc
       for (uint32_t iid : m.instance_ids) s.by_instance[iid] = std::numeric_limits<unsigned>::max();
     }
     s.triangles += m.triangle_count();
+    if (options.raster) s.raster.set_object(id, m.vertices_world, m.triangles);
+    s.bounds.extend(g.box);
     s.geometries.push_back(std::move(g));
   }
   s.commit();
+  if (options.raster) s.commit_raster();
 }
 
-namespace {
-/// One Embree ray from `origin` along the unit `direction`, up to `max_range_m`.
-RTCRay single_ray(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction, float max_range_m) {
-  RTCRay ray;
-  ray.org_x = origin.x();
-  ray.org_y = origin.y();
-  ray.org_z = origin.z();
-  ray.dir_x = direction.x();
-  ray.dir_y = direction.y();
-  ray.dir_z = direction.z();
-  ray.tnear = 0.0f;
-  ray.tfar = max_range_m;
-  ray.time = 0.0f;
-  ray.mask = 0xFFFFFFFFu;
-  ray.id = 0;
-  ray.flags = 0;
-  return ray;
-}
-}  // namespace
 
 EmbreeScene::~EmbreeScene() = default;
 EmbreeScene::EmbreeScene(EmbreeScene&&) noexcept = default;
@@ -373,30 +467,7 @@ void EmbreeScene::occluded(const Eigen::Vector3f* origins_world, const Eigen::Ve
                            std::size_t n, float max_range_m, uint8_t* blocked) const {
   if (!(max_range_m > 0.0f))
     throw std::invalid_argument("EmbreeScene::occluded: max_range_m must be > 0, got " + std::to_string(max_range_m));
-  if (n == 0) return;
-  const Impl& s = *impl_;
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
-  ctx.flags = s.options.coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
-  switch (s.mode) {
-    case TraceMode::kPacket4:
-      s.occluded_packets<4, RTCRay4>(origins_world, directions_world, n, max_range_m, blocked, &ctx, rtcOccluded4);
-      return;
-    case TraceMode::kPacket8:
-      s.occluded_packets<8, RTCRay8>(origins_world, directions_world, n, max_range_m, blocked, &ctx, rtcOccluded8);
-      return;
-    case TraceMode::kPacket16:
-      s.occluded_packets<16, RTCRay16>(origins_world, directions_world, n, max_range_m, blocked, &ctx, rtcOccluded16);
-      return;
-    case TraceMode::kAuto:
-    case TraceMode::kSingle:
-      break;
-  }
-  for (std::size_t i = 0; i < n; ++i) {
-    RTCRay ray = single_ray(origins_world[i], directions_world[i], max_range_m);
-    rtcOccluded1(s.scene, &ctx, &ray);
-    blocked[i] = ray.tfar < 0.0f ? 1 : 0;
-  }
+  impl_->occlude(origins_world, directions_world, n, max_range_m, blocked, impl_->options.coherent);
 }
 
 void EmbreeScene::update_object(uint32_t instance_id, const TriangleMesh& mesh) {
@@ -426,9 +497,195 @@ void EmbreeScene::update_object(uint32_t instance_id, const TriangleMesh& mesh) 
   }
   check_device(s.device, "updating a geometry");
   s.triangles -= g.mesh.triangle_count();  // an empty (hidden) mesh counts 0
+  Eigen::AlignedBox3f changed = g.box;
   g.set(mesh, s.options.smooth_normals);
+  changed.extend(g.box);
+  s.bounds.extend(g.box);
   s.triangles += mesh.triangle_count();
   s.commit();
+  if (s.options.raster) {
+    s.raster.set_object(id, mesh.vertices_world, mesh.triangles);
+    s.commit_raster();
+  }
+  // The shadow map: re-cast over the old and new object (the scene is committed), or drop it when the
+  // object left the box it covers (the next query rebuilds it over the grown bounds).
+  if (s.map) {
+    if (s.map->covers(changed)) {
+      auto updated = std::make_shared<SunShadowMap>(*s.map);
+      updated->update(*this, changed);
+      s.map = std::move(updated);
+    } else {
+      s.map.reset();
+    }
+  }
+}
+
+bool EmbreeScene::rasterize(const PinholeView& view, float max_range_m, uint32_t* keys) const {
+  if (!(max_range_m > 0.0f))
+    throw std::invalid_argument("EmbreeScene::rasterize: max_range_m must be > 0, got " + std::to_string(max_range_m));
+  if (!impl_->options.raster) return false;
+  return impl_->raster.render(view, max_range_m, keys);
+}
+
+void EmbreeScene::resolve(const Eigen::Vector3f* origins_world, const Eigen::Vector3f* directions_world,
+                          const uint32_t* keys, std::size_t n, float max_range_m, RayHit* hits) const {
+  if (!(max_range_m > 0.0f))
+    throw std::invalid_argument("EmbreeScene::resolve: max_range_m must be > 0, got " + std::to_string(max_range_m));
+  const Impl& s = *impl_;
+  thread_local std::vector<uint32_t> redo;
+  redo.clear();
+  const std::size_t slots = s.key_triangles.size();
+  const Impl::KeyTriangle* kts = s.key_triangles.data();
+  constexpr float kTol = 1e-3f;  // barycentric slack: the raster decided coverage, rounding differs
+  constexpr std::size_t kAhead = 16;  // prefetch distance (the records of far triangles are cache misses)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i + kAhead < n && keys[i + kAhead] < slots) {
+      const char* ahead = reinterpret_cast<const char*>(kts + keys[i + kAhead]);
+      __builtin_prefetch(ahead);
+      __builtin_prefetch(ahead + 64);
+    }
+    const uint32_t key = keys[i];
+    RayHit& hit = hits[i];
+    if (key == kMissKey) {
+      Impl::miss(max_range_m, hit);
+      continue;
+    }
+    if (key >= slots) {
+      redo.push_back(static_cast<uint32_t>(i));
+      continue;
+    }
+    const Impl::KeyTriangle& kt = kts[key];
+    const Eigen::Vector3f& d = directions_world[i];
+    // Moeller-Trumbore; hit = (1 - u - v) v0 + u v1 + v v2 as Embree reports it.
+    const Eigen::Vector3f p = d.cross(kt.e2);
+    const float det = kt.e1.dot(p);
+    const Eigen::Vector3f tv = origins_world[i] - kt.v0;
+    const Eigen::Vector3f q = tv.cross(kt.e1);
+    const float inv = 1.0f / det;
+    float u = tv.dot(p) * inv;
+    float v = d.dot(q) * inv;
+    const float t = kt.e2.dot(q) * inv;
+    if (!(t > 0.0f && u >= -kTol && v >= -kTol && u + v <= 1.0f + kTol)) {
+      redo.push_back(static_cast<uint32_t>(i));
+      continue;
+    }
+    if (t > max_range_m) {
+      Impl::miss(max_range_m, hit);
+      continue;
+    }
+    const Geometry& g = s.geometries[kt.geom];
+    hit.hit = true;
+    hit.distance_m = t;
+    if (g.single_instance) {
+      hit.instance_id = g.instance_id;
+      hit.object_class = g.object_class;
+      hit.plant_id = g.plant_id;
+    } else {
+      hit.instance_id = g.mesh.instance_ids[kt.prim];
+      hit.object_class = g.mesh.object_classes[kt.prim];
+      hit.plant_id = g.mesh.plant_ids[kt.prim];
+    }
+    // The geometric normal facing the ray (det = -d . (e1 x e2)), and the smooth one as finish() makes it.
+    Eigen::Vector3f ng = kt.e1.cross(kt.e2);
+    if (det < 0.0f) ng = -ng;
+    if (g.smooth) {
+      u = std::clamp(u, 0.0f, 1.0f);
+      v = std::clamp(v, 0.0f, 1.0f - u);
+      const auto& c = kt.corner_normals;
+      Eigen::Vector3f ns = (1.0f - u - v) * c[0] + u * c[1] + v * c[2];
+      if (ns.dot(ng) < 0.0f) ns = -ns;
+      const float ls = ns.norm();
+      if (ls > 0.0f) {
+        ns /= ls;
+        if (ns.dot(d) < 0.0f) {
+          hit.normal_world = ns;
+          continue;
+        }
+      }
+    }
+    const float len = ng.norm();
+    hit.normal_world = len > 0.0f ? Eigen::Vector3f(ng / len) : Eigen::Vector3f(-d);
+  }
+  if (redo.empty()) return;
+  // The rest as rays, in batches.
+  constexpr std::size_t kBatch = 256;
+  Eigen::Vector3f o[kBatch], dir[kBatch];
+  RayHit h[kBatch];
+  for (std::size_t b = 0; b < redo.size(); b += kBatch) {
+    const std::size_t m = std::min(kBatch, redo.size() - b);
+    for (std::size_t k = 0; k < m; ++k) {
+      o[k] = origins_world[redo[b + k]];
+      dir[k] = directions_world[redo[b + k]];
+    }
+    cast(o, dir, m, max_range_m, h);
+    for (std::size_t k = 0; k < m; ++k) hits[redo[b + k]] = h[k];
+  }
+}
+
+void EmbreeScene::prepare_shadow_map(const Eigen::Vector3f& direction_world) {
+  Impl& s = *impl_;
+  if (!(direction_world.allFinite() && direction_world.squaredNorm() > 0.0f))
+    throw std::invalid_argument("EmbreeScene::prepare_shadow_map: direction_world must be finite and non-zero");
+  if (!(s.options.shadow_map.texel_m > 0.0f) || s.bounds.isEmpty()) return;
+  auto map = std::make_shared<SunShadowMap>(*this, direction_world, s.bounds, s.options.shadow_map);
+  std::lock_guard<std::mutex> lock(s.map_mutex);
+  s.map = std::move(map);
+  s.map_direction = direction_world;
+}
+
+bool EmbreeScene::shadow_map_direction(Eigen::Vector3f* direction_world) const {
+  const Impl& s = *impl_;
+  std::lock_guard<std::mutex> lock(s.map_mutex);
+  if (!s.map) return false;
+  if (direction_world != nullptr) *direction_world = s.map_direction;
+  return true;
+}
+
+void EmbreeScene::occluded_parallel(const Eigen::Vector3f& direction_world, const Eigen::Vector3f* origins_world,
+                                    const Eigen::Vector3f* receiver_normals_world, std::size_t n, float max_range_m,
+                                    uint8_t* blocked) const {
+  if (!(max_range_m > 0.0f))
+    throw std::invalid_argument("EmbreeScene::occluded_parallel: max_range_m must be > 0, got " +
+                                std::to_string(max_range_m));
+  if (n == 0) return;
+  const Impl& s = *impl_;
+  std::shared_ptr<const SunShadowMap> map;
+  if (s.options.shadow_map.texel_m > 0.0f && direction_world.allFinite() && direction_world.squaredNorm() > 0.0f &&
+      !s.bounds.isEmpty()) {
+    std::lock_guard<std::mutex> lock(s.map_mutex);
+    if (!s.map) {
+      s.map = std::make_shared<SunShadowMap>(*this, direction_world, s.bounds, s.options.shadow_map);
+      s.map_direction = direction_world;
+    }
+    if (s.map_direction == direction_world) map = s.map;
+  }
+  if (!map) {
+    occluded(origins_world, std::vector<Eigen::Vector3f>(n, direction_world).data(), n, max_range_m, blocked);
+    return;
+  }
+  thread_local std::vector<uint32_t> redo;
+  thread_local std::vector<SunShadowMap::Answer> answers;
+  redo.clear();
+  answers.resize(n);
+  map->query(origins_world, receiver_normals_world, n, max_range_m, answers.data());
+  for (std::size_t i = 0; i < n; ++i) {
+    const SunShadowMap::Answer a = answers[i];
+    if (a == SunShadowMap::Answer::kUnknown) {
+      redo.push_back(static_cast<uint32_t>(i));
+    } else {
+      blocked[i] = a == SunShadowMap::Answer::kBlocked ? 1 : 0;
+    }
+  }
+  constexpr std::size_t kBatch = 256;
+  Eigen::Vector3f o[kBatch], dir[kBatch];
+  uint8_t b[kBatch];
+  for (std::size_t k = 0; k < kBatch; ++k) dir[k] = direction_world;
+  for (std::size_t r = 0; r < redo.size(); r += kBatch) {
+    const std::size_t m = std::min(kBatch, redo.size() - r);
+    for (std::size_t k = 0; k < m; ++k) o[k] = origins_world[redo[r + k]];
+    s.occlude(o, dir, m, max_range_m, b, false);
+    for (std::size_t k = 0; k < m; ++k) blocked[redo[r + k]] = b[k];
+  }
 }
 
 TraceMode EmbreeScene::trace_mode() const { return impl_->mode; }

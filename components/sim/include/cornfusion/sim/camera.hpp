@@ -15,6 +15,12 @@
 //   out with `edge_dropout_probability`;
 //   quantised to 1 mm (adds 1/12 mm^2 of variance).
 // The instance, class and true-depth images come from the noise-free hits.
+//
+// Visibility and shadows: by default (CameraParams::visibility = kRaster, shadow_method = kShadowMap)
+// a scene that is also a RasterCaster (raster_caster.hpp; EmbreeScene is) rasterises the view and
+// answers the sun's shadow rays from a shadow map; the hits are those of the rays up to float
+// rounding and ties at triangle edges, the shadows those of the rays except for occluders thinner
+// than the map's texels. Other scenes, or kRays, get one ray per pixel (and per lit pixel).
 #pragma once
 
 #include <cstdint>
@@ -25,6 +31,7 @@
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
+#include "cornfusion/sim/raster_caster.hpp"
 #include "cornfusion/sim/ray_caster.hpp"
 
 namespace cornfusion::sim {
@@ -73,6 +80,18 @@ struct Illumination {
   double leaf_translucency = 0.4;  ///< fraction of sun light through a leaf lit from behind
 };
 
+/// How RgbdCamera finds what each pixel sees.
+enum class CameraVisibility {
+  kRays,    ///< one ray per pixel through its centre (RayCaster::cast())
+  kRaster,  ///< RasterCaster::rasterize() + resolve() where the scene implements it, else rays
+};
+
+/// How RgbdCamera finds whether a lit surface sees the sun.
+enum class ShadowMethod {
+  kRays,       ///< one shadow ray per lit pixel (RayCaster::occluded())
+  kShadowMap,  ///< RasterCaster::occluded_parallel() where the scene implements it, else rays
+};
+
 /// Fixed properties of the camera.
 struct CameraParams {
   int width = 640;
@@ -84,6 +103,12 @@ struct CameraParams {
   double soil_texture_contrast = 0.35;  ///< relative albedo variation of the soil texture
   double instance_tint = 0.12;          ///< relative albedo variation between leaf / stalk instances
   double max_ray_range_m = 50.0;        ///< rays are cast this far (colour beyond max_z is still drawn)
+  /// kRaster is ~4x faster than kRays over the default field (rasterize + resolve vs Embree rays);
+  /// kRays is the reference.
+  CameraVisibility visibility = CameraVisibility::kRaster;
+  /// kShadowMap is ~2.5x faster than kRays over the default field and agrees on ~99.6 % of the lit
+  /// pixels (shadow_map.hpp); kRays is the reference.
+  ShadowMethod shadow_method = ShadowMethod::kShadowMap;
 };
 
 /// @throws std::invalid_argument naming the first bad field (FOVs outside (0, 180) deg, sizes < 1,
@@ -118,9 +143,12 @@ class RgbdCamera {
   const PinholeIntrinsics& intrinsics() const { return intrinsics_; }
 
   /// Renders one frame from the colour optical frame's pose in the world. Takes exactly one draw
-  /// from `rng` (seeding the per-pixel generator), so the same rng state gives bit-identical images
-  /// and the rng advances by one per frame. Casts height / 16 batches of rays (plus shadow batches);
-  /// within a batch the rays go in 4 x 4 pixel tiles, so that consecutive rays are coherent.
+  /// from `rng` (seeding the per-pixel generator), so the same rng state (and scene state, including
+  /// which sun direction its shadow map holds) gives bit-identical images and the rng advances by one
+  /// per frame. With rays: height / 16 batches of
+  /// rays (plus shadow batches), within a batch in 4 x 4 pixel tiles, so that consecutive rays are
+  /// coherent; with a RasterCaster scene (see the file comment): one rasterize() and height / 16
+  /// resolve() / occluded_parallel() batches.
   /// @throws std::invalid_argument for a bad `light` (zero or non-finite sun direction, negative
   ///         irradiance / ambient / exposure, translucency outside [0, 1]).
   RgbdFrame render(const RayCaster& scene, const Eigen::Isometry3d& T_world_camera_optical,
@@ -134,6 +162,7 @@ class RgbdCamera {
   /// cast_pixel_[k] is the pixel (row-major index) of the k-th ray cast; pixel_cast_ is the inverse.
   std::vector<uint32_t> cast_pixel_;
   std::vector<uint32_t> pixel_cast_;
+  std::vector<int32_t> color_noise_fp_;  ///< color_noise_std x the 4096 normal quantiles, in 1/256 DN
 };
 
 /// Convenience: RgbdCamera(params).render(...).

@@ -1,4 +1,6 @@
-// The field's meshes in an Embree 3 scene, ray cast through the RayCaster interface.
+// The field's meshes in an Embree 3 scene, ray cast through the RayCaster interface; for cameras also
+// rasterised (TriangleRaster, raster.hpp) and with a sun shadow map (SunShadowMap, shadow_map.hpp)
+// through the RasterCaster interface (raster_caster.hpp).
 #pragma once
 
 #include <cstddef>
@@ -8,7 +10,9 @@
 #include <vector>
 
 #include "cornfusion/sim/mesh.hpp"
+#include "cornfusion/sim/raster_caster.hpp"
 #include "cornfusion/sim/ray_caster.hpp"
+#include "cornfusion/sim/shadow_map.hpp"
 
 namespace cornfusion::sim {
 
@@ -37,15 +41,29 @@ struct EmbreeSceneOptions {
   int build_threads = 1;
   /// Interpolate the meshes' vertex normals (if they have them) into RayHit::normal_world.
   bool smooth_normals = true;
+  /// Keep a TriangleRaster of the meshes for rasterize() / resolve() (memory: about 120 bytes per
+  /// triangle, ~40 MB over the default field); off: rasterize() returns false and cameras cast rays.
+  bool raster = true;
+  /// The sun shadow map behind occluded_parallel() (shadow_map.hpp); texel_m = 0: no map (shadow
+  /// rays). The map covers the scene's bounding box (4 bytes per texel: ~23 MB at 4 mm over the
+  /// default field) and is built on the first occluded_parallel() call (or by prepare_shadow_map()),
+  /// ~0.3 s there.
+  ShadowMapParams shadow_map;
 };
 
 /// An Embree scene of triangle meshes. Each mesh becomes one Embree geometry; a mesh whose triangles all
 /// carry one instance id, class and plant id (as mesh_field() makes them) can later be replaced by
 /// update_object(). The scene keeps a copy of every mesh (labels and normals are looked up on hits).
 ///
-/// Thread safety: cast() may run concurrently from several threads; update_object() must not run
+/// The raster (options.raster) and the shadow map (options.shadow_map) are kept in step with
+/// update_object(): the raster's copy of the object is replaced (its flat tables are rebuilt: a few ms
+/// over the default field), and the map's texels over the old and the new object are re-cast (the map
+/// is dropped, to be rebuilt on next use, when the object leaves the bounding box it was built for).
+///
+/// Thread safety: cast(), occluded(), rasterize(), resolve() and occluded_parallel() may run
+/// concurrently from several threads; update_object() and prepare_shadow_map() must not run
 /// concurrently with anything else on the same scene.
-class EmbreeScene final : public RayCaster {
+class EmbreeScene final : public RayCaster, public RasterCaster {
  public:
   /// Builds the scene (BVH build on at most options.build_threads threads). Empty meshes are skipped.
   /// @throws std::invalid_argument on an inconsistent mesh (TriangleMesh::check) or bad options;
@@ -73,8 +91,38 @@ class EmbreeScene final : public RayCaster {
   void occluded(const Eigen::Vector3f* origins_world, const Eigen::Vector3f* directions_world, std::size_t n,
                 float max_range_m, uint8_t* blocked) const override;
 
+  /// Rasterises the view (TriangleRaster::render()); false if options.raster is off or the raster
+  /// gives up (a triangle through the optical centre).
+  /// @throws std::invalid_argument if max_range_m is not > 0 (NaN included).
+  bool rasterize(const PinholeView& view, float max_range_m, uint32_t* keys) const override;
+
+  /// See RasterCaster::resolve(): each ray is intersected with its key's triangle (Moeller-Trumbore,
+  /// float) and reported as cast() would; kRayKey rays, and rays that miss their triangle by more than
+  /// rounding, are cast.
+  /// @throws std::invalid_argument if max_range_m is not > 0 (NaN included).
+  void resolve(const Eigen::Vector3f* origins_world, const Eigen::Vector3f* directions_world, const uint32_t* keys,
+               std::size_t n, float max_range_m, RayHit* hits) const override;
+
+  /// See RasterCaster::occluded_parallel(). With options.shadow_map.texel_m > 0 the first direction
+  /// asked (or the one given to prepare_shadow_map()) gets a SunShadowMap, built on that call; rays
+  /// along another direction, rays the map is unsure of and all rays without a map go to occluded().
+  /// @throws std::invalid_argument if max_range_m is not > 0 (NaN included).
+  void occluded_parallel(const Eigen::Vector3f& direction_world, const Eigen::Vector3f* origins_world,
+                         const Eigen::Vector3f* receiver_normals_world, std::size_t n, float max_range_m,
+                         uint8_t* blocked) const override;
+
+  /// (Re)builds the shadow map for `direction_world` now (~0.3 s over the default field at 4 mm).
+  /// No-op if options.shadow_map.texel_m is 0.
+  /// @throws std::invalid_argument if the direction is not finite and non-zero.
+  void prepare_shadow_map(const Eigen::Vector3f& direction_world);
+
+  /// The direction of the shadow map, if one has been built (occluded_parallel() answers it from the
+  /// map); false otherwise.
+  bool shadow_map_direction(Eigen::Vector3f* direction_world) const;
+
   /// Replaces the geometry of object `instance_id` by `mesh` (e.g. a leaf whose tip a gripper moved) and
-  /// recommits the scene. An empty mesh hides the object; a later update brings it back.
+  /// recommits the scene (and keeps the raster and shadow map in step, see the class comment). An empty
+  /// mesh hides the object; a later update brings it back.
   /// @throws std::invalid_argument if no geometry was built from a mesh of that one instance alone, or if
   ///         `mesh` is inconsistent or carries another instance id; std::runtime_error if Embree fails.
   void update_object(uint32_t instance_id, const TriangleMesh& mesh);

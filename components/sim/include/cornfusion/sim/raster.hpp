@@ -1,0 +1,93 @@
+// A software z-buffer rasteriser of triangle meshes into pinhole views (raster_caster.hpp): per pixel,
+// the triangle nearest along the ray through the pixel centre, as a ray caster would find it.
+//
+// Coverage is decided per pixel centre by the signs of the three edge functions (v_i x v_j) . r of
+// the camera-frame vertices and the pixel's ray r = ((u - cx) / fx, (v - cy) / fy, 1), so no clipping
+// is needed: a ray meets the triangle at t > 0 iff all three have the sign of det(v0, v1, v2). The
+// cross products are formed in double, so edges sit within ~1e-4 px of where a ray caster puts them;
+// v_j x v_i is exactly -(v_i x v_j), so shared edges leave no cracks (a pixel centre on an edge counts
+// for both triangles). Depth is 1 / z = n . r / (n . v0), n = (v1 - v0) x (v2 - v0), affine in r and
+// well conditioned for triangles seen edge-on. Triangles wholly behind the near plane (z <= 1e-4 m)
+// are skipped; a triangle that crosses it is rasterised over the part in front; one that passes
+// within 1 mm of the optical centre makes render() give up (the caller casts rays).
+// Objects are split into chunks of at most 64 nearby triangles whose bounding boxes are culled
+// against the view frustum; chunks are drawn near to far and skipped, as are single triangles, where
+// a coarse depth buffer (4 x 4 pixel tiles) shows them hidden. SSE2 where available (scalar code
+// otherwise: the same results). Cost over the default field: ~12-18 ms per 640 x 480 view.
+//
+// Same inputs, same keys: the raster is deterministic.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "cornfusion/sim/raster_caster.hpp"
+
+namespace cornfusion::sim {
+
+/// The triangles of numbered objects, ready to rasterise.
+///
+/// Thread safety: render() may run concurrently (per-thread scratch buffers, ~3 MB per thread at
+/// 640 x 480); set_object() and commit() must not run concurrently with anything.
+class TriangleRaster {
+ public:
+  /// What a key names: triangle `triangle` of object `object`, as given to set_object().
+  struct Slot {
+    uint32_t object = 0;
+    uint32_t triangle = 0;
+  };
+  static constexpr uint32_t kNoKey = RasterCaster::kMissKey;
+
+  /// Sets (replaces) object `object`'s triangles (chunked now); empty `triangles` removes it. Takes
+  /// effect at commit().
+  /// @throws std::invalid_argument if object >= 2^31 or an index is >= vertices.size().
+  void set_object(uint32_t object, const std::vector<Eigen::Vector3f>& vertices,
+                  const std::vector<std::array<uint32_t, 3>>& triangles);
+
+  /// Makes the objects set since the last commit() visible to render(); keys from earlier render()
+  /// calls are invalid afterwards. Cost: O(total triangles) (the flat tables are rebuilt).
+  void commit();
+
+  /// Rasterises `view`: keys[v * width + u] = the key of the triangle nearest along pixel (u, v)'s ray
+  /// (at a distance of at most max_range_m), kNoKey where there is none.
+  /// @return false (keys unspecified) if width or height < 1, set_object() was called since the last
+  ///         commit(), or a triangle passes within 1 mm of the optical centre.
+  /// @pre keys points to width * height elements.
+  bool render(const PinholeView& view, float max_range_m, uint32_t* keys) const;
+
+  /// The triangle of a key from render(). @pre key < slot_count().
+  Slot slot(uint32_t key) const { return slots_[key]; }
+  std::size_t slot_count() const { return slots_.size(); }
+  std::size_t chunk_count() const { return chunks_.size(); }
+
+ private:
+  struct Chunk {
+    Eigen::Vector3f lo = Eigen::Vector3f::Zero();  ///< bounding box, world
+    Eigen::Vector3f hi = Eigen::Vector3f::Zero();
+    uint32_t vertex_begin = 0;  ///< into Object::vertices, or (flat, a multiple of 4) into vx_, vy_, vz_
+    uint32_t vertex_count = 0;
+    uint32_t key_begin = 0;  ///< into corners_ and slots_
+    uint32_t key_count = 0;
+  };
+  /// One object's chunks, with chunk-relative vertex and key ranges.
+  struct Object {
+    std::vector<Chunk> chunks;
+    std::vector<Eigen::Vector3f> vertices;
+    std::vector<std::array<uint16_t, 3>> corners;  ///< chunk-local vertex indices per triangle
+    std::vector<uint32_t> triangles;               ///< the object's triangle index per key
+  };
+  std::vector<Object> objects_;  ///< index = object id
+  // All objects' chunks side by side (rebuilt by set_object()).
+  std::vector<Chunk> chunks_;
+  std::vector<float> vx_, vy_, vz_;  ///< chunk vertices (structure of arrays; each chunk's padded to 4)
+  std::vector<std::array<uint16_t, 3>> corners_;
+  std::vector<Slot> slots_;
+  uint32_t max_chunk_vertices_ = 0;
+  bool committed_ = true;
+};
+
+}  // namespace cornfusion::sim

@@ -1,0 +1,106 @@
+// A shadow map along one fixed direction (the sun's): an orthographic grid of rays cast through a scene
+// against that direction, covering the scene's bounding box, each storing how far along the direction
+// its first hit lies. It answers "is the ray from p along the direction blocked?" without casting it
+// where the answer is clear, and says "don't know" where it is not (the caller then casts the ray).
+//
+// A query looks at the 2 x 2 texel lines around p. Each line's first hit is compared with the plane
+// through p parallel to the receiving surface (normal m, on the side facing the direction): a hit
+// more than `bias_m` above that plane (along the direction) is an occluder, anything else is the
+// receiver itself or lies below it. All four lines occluded: blocked; none: free. Mixed (a shadow edge
+// passes between the lines): the bilinear blend of the four verdicts at p decides where it is clearly
+// below or above 1/2 (edge_margin), else unknown; so edges move by a fraction of a texel at most
+// where the occluder's outline is straight over a texel (4 mm by default: about half the sun's
+// penumbra at 1 m). A receiver nearly parallel to the direction (m . d < min_receiver_cos), or a ray
+// that ends before it leaves the map's box: unknown. Lines outside the map's rectangle miss the
+// bounding box, so they count as free. Occluders narrower than a texel can slip between the lines.
+// Over the default field (4 mm texels, default sun) ~6 % of the camera's shadow rays come back
+// unknown, and the rest agree with the rays on ~99.6 %.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "cornfusion/sim/ray_caster.hpp"
+
+namespace cornfusion::sim {
+
+/// Resolution and tolerances of a SunShadowMap.
+struct ShadowMapParams {
+  float texel_m = 0.004f;          ///< spacing of the map's lines [m] (memory: 4 bytes per texel)
+  float bias_m = 0.0005f;          ///< an occluder must be this far above the receiver's plane [m]
+  float min_receiver_cos = 0.05f;  ///< below: the receiver is too oblique for the map (unknown)
+  /// Mixed neighbourhoods: the bilinear blend of the four verdicts below this is free, above
+  /// 1 - this blocked, in between unknown. 0 = every mixed neighbourhood is unknown (exact but for
+  /// sub-texel occluders); 0.5 = never unknown (a plain, interpolated shadow map).
+  float edge_margin = 0.25f;
+};
+
+/// Thread safety: the queries are const and may run concurrently; update() must run alone.
+class SunShadowMap {
+ public:
+  enum class Answer : uint8_t { kFree = 0, kBlocked = 1, kUnknown = 2 };
+
+  /// Casts the map's rays through `scene` (one per texel, in 4 x 4 texel packets).
+  /// @throws std::invalid_argument if direction_world is not finite and non-zero, bounds_world is
+  ///         empty, texel_m is not > 0 or the map would exceed 2^28 texels.
+  SunShadowMap(const RayCaster& scene, const Eigen::Vector3f& direction_world, const Eigen::AlignedBox3f& bounds_world,
+               const ShadowMapParams& params = {});
+
+  /// The (unit) direction the map was built for.
+  const Eigen::Vector3f& direction() const { return d_; }
+  const Eigen::AlignedBox3f& bounds() const { return bounds_; }
+  int width() const { return nx_; }
+  int height() const { return ny_; }
+
+  /// Whether `box` lies inside the map's bounds (so update() can keep the map exact).
+  bool covers(const Eigen::AlignedBox3f& box) const { return bounds_.contains(box); }
+
+  /// Re-casts the texels whose lines pass through `box_world` (after the scene changed inside it).
+  void update(const RayCaster& scene, const Eigen::AlignedBox3f& box_world);
+
+  /// See the file comment. `origin` is the shadow ray's origin (already lifted off the surface),
+  /// `receiver_normal` the unit surface normal on the side facing the direction; a ray longer than
+  /// max_range_m is assumed (unknown if the map reaches farther along the direction than that).
+  Answer query(const Eigen::Vector3f& origin_world, const Eigen::Vector3f& receiver_normal_world,
+               float max_range_m) const;
+
+  /// query() for n origins at once (faster; the same answers). @pre the arrays point to n elements.
+  void query(const Eigen::Vector3f* origins_world, const Eigen::Vector3f* receiver_normals_world, std::size_t n,
+             float max_range_m, Answer* answers) const;
+
+ private:
+  void cast_rect(const RayCaster& scene, int i0, int i1, int j0, int j1);
+  /// Texel (i, j): 4 x 4 texel blocks of one cache line each (a query's 2 x 2 texels mostly fall in
+  /// one), row-major within and between blocks.
+  std::size_t column_offset(int i) const {
+    return (static_cast<std::size_t>(i >> 2) << 4) + static_cast<std::size_t>(i & 3);
+  }
+  std::size_t row_offset(int j) const {
+    return ((static_cast<std::size_t>(j >> 2) * static_cast<std::size_t>(bx_)) << 4) + static_cast<std::size_t>((j & 3) * 4);
+  }
+  std::size_t index(int i, int j) const { return column_offset(i) + row_offset(j); }
+  float& at(std::size_t index) { return blocks_[index >> 4].s[index & 15]; }
+  float at(std::size_t index) const { return blocks_[index >> 4].s[index & 15]; }
+
+  ShadowMapParams params_;
+  Eigen::Vector3f d_ = Eigen::Vector3f::UnitZ();
+  Eigen::Vector3f e1_ = Eigen::Vector3f::UnitX();  ///< map axes, perpendicular to d_
+  Eigen::Vector3f e2_ = Eigen::Vector3f::UnitY();
+  Eigen::AlignedBox3f bounds_;
+  float a0_ = 0.0f, b0_ = 0.0f;  ///< map-plane coordinates of the grid's corner
+  float s_top_ = 0.0f;           ///< along d_: the rays start here (above the box)
+  float s_span_ = 0.0f;          ///< and run this far
+  float inv_texel_ = 1.0f;
+  int nx_ = 0, ny_ = 0;
+  int bx_ = 0;  ///< blocks per row
+  struct alignas(64) Block {
+    float s[16];
+  };
+  std::vector<Block> blocks_;  ///< per texel (index()): d_ . (its line's first hit), -inf = none
+};
+
+}  // namespace cornfusion::sim

@@ -1,0 +1,252 @@
+// Shadow map along a fixed direction (shadow_map.hpp).
+#include "cornfusion/sim/shadow_map.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+#include <emmintrin.h>
+#endif
+
+namespace cornfusion::sim {
+
+SunShadowMap::SunShadowMap(const RayCaster& scene, const Eigen::Vector3f& direction_world,
+                           const Eigen::AlignedBox3f& bounds_world, const ShadowMapParams& params)
+    : params_(params), bounds_(bounds_world) {
+  const float n = direction_world.norm();
+  if (!(std::isfinite(n) && n > 0.0f)) throw std::invalid_argument("SunShadowMap: direction_world must be finite and non-zero");
+  if (bounds_world.isEmpty()) throw std::invalid_argument("SunShadowMap: bounds_world is empty");
+  if (!(params.texel_m > 0.0f)) throw std::invalid_argument("SunShadowMap: ShadowMapParams.texel_m must be > 0");
+  d_ = direction_world / n;
+  inv_texel_ = 1.0f / params.texel_m;
+  // Map axes: e1 horizontal (perpendicular to d and z) unless d is vertical.
+  const Eigen::Vector3f helper = std::fabs(d_.z()) < 0.9f ? Eigen::Vector3f::UnitZ() : Eigen::Vector3f::UnitX();
+  e1_ = helper.cross(d_).normalized();
+  e2_ = d_.cross(e1_);
+  float a_lo = std::numeric_limits<float>::infinity(), a_hi = -a_lo, b_lo = a_lo, b_hi = -a_lo, s_lo = a_lo, s_hi = -a_lo;
+  for (int k = 0; k < 8; ++k) {
+    const Eigen::Vector3f c = bounds_.corner(static_cast<Eigen::AlignedBox3f::CornerType>(k));
+    a_lo = std::min(a_lo, c.dot(e1_));
+    a_hi = std::max(a_hi, c.dot(e1_));
+    b_lo = std::min(b_lo, c.dot(e2_));
+    b_hi = std::max(b_hi, c.dot(e2_));
+    s_lo = std::min(s_lo, c.dot(d_));
+    s_hi = std::max(s_hi, c.dot(d_));
+  }
+  const float t = params.texel_m;
+  const double nx = std::ceil(static_cast<double>(a_hi - a_lo) / static_cast<double>(t)) + 2.0;
+  const double ny = std::ceil(static_cast<double>(b_hi - b_lo) / static_cast<double>(t)) + 2.0;
+  if (!(nx * ny <= static_cast<double>(1u << 28)))
+    throw std::invalid_argument("SunShadowMap: " + std::to_string(nx * ny) + " texels (> 2^28); use a larger texel_m");
+  nx_ = static_cast<int>(nx);
+  ny_ = static_cast<int>(ny);
+  a0_ = a_lo - t;
+  b0_ = b_lo - t;
+  s_top_ = s_hi + 0.01f;
+  s_span_ = (s_hi - s_lo) + 0.02f;
+  // 4 x 4 texel blocks of one cache line each (a query's 2 x 2 texels mostly fall in one).
+  bx_ = (nx_ + 3) / 4;
+  const std::size_t blocks = static_cast<std::size_t>(bx_) * static_cast<std::size_t>((ny_ + 3) / 4);
+  Block none;
+  std::fill(std::begin(none.s), std::end(none.s), -std::numeric_limits<float>::infinity());
+  blocks_.assign(blocks, none);
+  cast_rect(scene, 0, nx_, 0, ny_);
+}
+
+void SunShadowMap::cast_rect(const RayCaster& scene, int i0, int i1, int j0, int j1) {
+  if (i0 >= i1 || j0 >= j1) return;
+  const float t = params_.texel_m;
+  const auto w = static_cast<std::size_t>(i1 - i0);
+  // One batch per 4 rows, in 4 x 4 texel tiles (coherent 16-ray packets).
+  constexpr int kRows = 4;
+  std::vector<Eigen::Vector3f> o(w * kRows), dir(w * kRows, -d_);
+  std::vector<std::size_t> texel(w * kRows);
+  std::vector<RayHit> hits(w * kRows);
+  for (int jb = j0; jb < j1; jb += kRows) {
+    const int je = std::min(j1, jb + kRows);
+    std::size_t m = 0;
+    for (int ib = i0; ib < i1; ib += 4) {
+      for (int j = jb; j < je; ++j) {
+        for (int i = ib; i < std::min(i1, ib + 4); ++i) {
+          const float a = a0_ + (static_cast<float>(i) + 0.5f) * t;
+          const float b = b0_ + (static_cast<float>(j) + 0.5f) * t;
+          o[m] = a * e1_ + b * e2_ + s_top_ * d_;
+          texel[m] = index(i, j);
+          ++m;
+        }
+      }
+    }
+    scene.cast(o.data(), dir.data(), m, s_span_, hits.data());
+    for (std::size_t k = 0; k < m; ++k) {
+      at(texel[k]) = hits[k].hit ? s_top_ - hits[k].distance_m : -std::numeric_limits<float>::infinity();
+    }
+  }
+}
+
+void SunShadowMap::update(const RayCaster& scene, const Eigen::AlignedBox3f& box_world) {
+  if (box_world.isEmpty()) return;
+  float a_lo = std::numeric_limits<float>::infinity(), a_hi = -a_lo, b_lo = a_lo, b_hi = -a_lo;
+  for (int k = 0; k < 8; ++k) {
+    const Eigen::Vector3f c = box_world.corner(static_cast<Eigen::AlignedBox3f::CornerType>(k));
+    a_lo = std::min(a_lo, c.dot(e1_));
+    a_hi = std::max(a_hi, c.dot(e1_));
+    b_lo = std::min(b_lo, c.dot(e2_));
+    b_hi = std::max(b_hi, c.dot(e2_));
+  }
+  const float t = params_.texel_m;
+  const int i0 = std::clamp(static_cast<int>(std::floor((a_lo - a0_) / t)) - 1, 0, nx_);
+  const int i1 = std::clamp(static_cast<int>(std::ceil((a_hi - a0_) / t)) + 1, 0, nx_);
+  const int j0 = std::clamp(static_cast<int>(std::floor((b_lo - b0_) / t)) - 1, 0, ny_);
+  const int j1 = std::clamp(static_cast<int>(std::ceil((b_hi - b0_) / t)) + 1, 0, ny_);
+  cast_rect(scene, i0, i1, j0, j1);
+}
+
+SunShadowMap::Answer SunShadowMap::query(const Eigen::Vector3f& origin, const Eigen::Vector3f& m,
+                                         float max_range_m) const {
+  const float ox = origin.x(), oy = origin.y(), oz = origin.z();
+  const float so = ox * d_.x() + oy * d_.y() + oz * d_.z();
+  if (so >= s_top_) return Answer::kFree;  // above everything
+  if (max_range_m < s_top_ - so) return Answer::kUnknown;
+  const float cm = m.x() * d_.x() + m.y() * d_.y() + m.z() * d_.z();
+  if (!(cm >= params_.min_receiver_cos)) return Answer::kUnknown;
+  // Texel coordinates (texel (i, j)'s line at (i, j)).
+  const float fi = (ox * e1_.x() + oy * e1_.y() + oz * e1_.z() - a0_) * inv_texel_ - 0.5f;
+  const float fj = (ox * e2_.x() + oy * e2_.y() + oz * e2_.z() - b0_) * inv_texel_ - 0.5f;
+  if (!(fi > -2.0f && fj > -2.0f && fi < static_cast<float>(nx_) + 1.0f && fj < static_cast<float>(ny_) + 1.0f))
+    return Answer::kFree;  // the line misses the box
+  const int i0 = static_cast<int>(fi + 2.0f) - 2, j0 = static_cast<int>(fj + 2.0f) - 2;  // floor (> -2)
+  // The receiver plane's height along d at the four lines: base + ga * di + gb * dj (di, dj in {0, 1}),
+  // with the bias added: the occluder threshold.
+  const float inv_cm = params_.texel_m / cm;
+  const float ga = -(m.x() * e1_.x() + m.y() * e1_.y() + m.z() * e1_.z()) * inv_cm;
+  const float gb = -(m.x() * e2_.x() + m.y() * e2_.y() + m.z() * e2_.z()) * inv_cm;
+  const float base = so + params_.bias_m + ga * (static_cast<float>(i0) - fi) + gb * (static_cast<float>(j0) - fj);
+  float h00, h10, h01, h11;
+  if (i0 >= 0 && j0 >= 0 && i0 + 1 < nx_ && j0 + 1 < ny_) {
+    const std::size_t c0 = column_offset(i0), c1 = column_offset(i0 + 1);
+    const std::size_t r0 = row_offset(j0), r1 = row_offset(j0 + 1);
+    h00 = at(c0 + r0);
+    h10 = at(c1 + r0);
+    h01 = at(c0 + r1);
+    h11 = at(c1 + r1);
+  } else {
+    // At the rim: texels outside the grid miss the box (free).
+    auto get = [&](int i, int j) {
+      return i < 0 || j < 0 || i >= nx_ || j >= ny_ ? -std::numeric_limits<float>::infinity() : at(index(i, j));
+    };
+    h00 = get(i0, j0);
+    h10 = get(i0 + 1, j0);
+    h01 = get(i0, j0 + 1);
+    h11 = get(i0 + 1, j0 + 1);
+  }
+  const bool b00 = h00 > base, b10 = h10 > base + ga, b01 = h01 > base + gb, b11 = h11 > base + ga + gb;
+  const int blocked = b00 + b10 + b01 + b11;
+  if (blocked == 0) return Answer::kFree;
+  if (blocked == 4) return Answer::kBlocked;
+  // Mixed: a shadow edge passes between the lines. Bilinear in the four verdicts, it lies where the
+  // blend is 1/2 (for a straight edge); far enough from there the map still decides.
+  const float wi = fi - static_cast<float>(i0), wj = fj - static_cast<float>(j0);
+  const float f = (1.0f - wj) * ((1.0f - wi) * static_cast<float>(b00) + wi * static_cast<float>(b10)) +
+                  wj * ((1.0f - wi) * static_cast<float>(b01) + wi * static_cast<float>(b11));
+  if (f < params_.edge_margin) return Answer::kFree;
+  if (f > 1.0f - params_.edge_margin) return Answer::kBlocked;
+  return Answer::kUnknown;
+}
+
+void SunShadowMap::query(const Eigen::Vector3f* origins_world, const Eigen::Vector3f* receiver_normals_world,
+                         std::size_t n, float max_range_m, Answer* answers) const {
+  std::size_t i = 0;
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+  // Four at a time: the same float operations as query(), lane by lane (so the same answers); lanes
+  // that leave early or sit at the rim go to query().
+  const __m128 dx = _mm_set1_ps(d_.x()), dy = _mm_set1_ps(d_.y()), dz = _mm_set1_ps(d_.z());
+  const __m128 e1x = _mm_set1_ps(e1_.x()), e1y = _mm_set1_ps(e1_.y()), e1z = _mm_set1_ps(e1_.z());
+  const __m128 e2x = _mm_set1_ps(e2_.x()), e2y = _mm_set1_ps(e2_.y()), e2z = _mm_set1_ps(e2_.z());
+  const __m128 a0 = _mm_set1_ps(a0_), b0 = _mm_set1_ps(b0_), inv_t = _mm_set1_ps(inv_texel_), half = _mm_set1_ps(0.5f);
+  const __m128 two = _mm_set1_ps(2.0f), one = _mm_set1_ps(1.0f), texel = _mm_set1_ps(params_.texel_m);
+  const __m128 bias = _mm_set1_ps(params_.bias_m), top = _mm_set1_ps(s_top_), range = _mm_set1_ps(max_range_m);
+  const __m128 min_cos = _mm_set1_ps(params_.min_receiver_cos);
+  const __m128 margin = _mm_set1_ps(params_.edge_margin), upper = _mm_set1_ps(1.0f - params_.edge_margin);
+  const __m128 sign = _mm_set1_ps(-0.0f);
+  // Interior: 0 <= i0 and i0 + 1 < nx (i.e. 0 <= fi < nx - 1 after the floor), the same for j.
+  const __m128 i_hi = _mm_set1_ps(static_cast<float>(nx_ - 1)), j_hi = _mm_set1_ps(static_cast<float>(ny_ - 1));
+  for (; i + 4 <= n; i += 4) {
+    const Eigen::Vector3f* o = origins_world + i;
+    const Eigen::Vector3f* m = receiver_normals_world + i;
+    const __m128 ox = _mm_setr_ps(o[0].x(), o[1].x(), o[2].x(), o[3].x());
+    const __m128 oy = _mm_setr_ps(o[0].y(), o[1].y(), o[2].y(), o[3].y());
+    const __m128 oz = _mm_setr_ps(o[0].z(), o[1].z(), o[2].z(), o[3].z());
+    const __m128 mx = _mm_setr_ps(m[0].x(), m[1].x(), m[2].x(), m[3].x());
+    const __m128 my = _mm_setr_ps(m[0].y(), m[1].y(), m[2].y(), m[3].y());
+    const __m128 mz = _mm_setr_ps(m[0].z(), m[1].z(), m[2].z(), m[3].z());
+    auto dot = [](__m128 x, __m128 y, __m128 z, __m128 ax, __m128 ay, __m128 az) {
+      return _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, ax), _mm_mul_ps(y, ay)), _mm_mul_ps(z, az));
+    };
+    const __m128 so = dot(ox, oy, oz, dx, dy, dz);
+    const __m128 cm = dot(mx, my, mz, dx, dy, dz);
+    const __m128 fi = _mm_sub_ps(_mm_mul_ps(_mm_sub_ps(dot(ox, oy, oz, e1x, e1y, e1z), a0), inv_t), half);
+    const __m128 fj = _mm_sub_ps(_mm_mul_ps(_mm_sub_ps(dot(ox, oy, oz, e2x, e2y, e2z), b0), inv_t), half);
+    // The lanes query() would take through to the four texels of the interior.
+    const __m128 plain = _mm_and_ps(
+        _mm_and_ps(_mm_and_ps(_mm_cmplt_ps(so, top), _mm_cmpge_ps(range, _mm_sub_ps(top, so))), _mm_cmpge_ps(cm, min_cos)),
+        _mm_and_ps(_mm_and_ps(_mm_cmpge_ps(fi, _mm_setzero_ps()), _mm_cmplt_ps(fi, i_hi)),
+                   _mm_and_ps(_mm_cmpge_ps(fj, _mm_setzero_ps()), _mm_cmplt_ps(fj, j_hi))));
+    const int plain_lanes = _mm_movemask_ps(plain);
+    if (plain_lanes == 0) {
+      for (int l = 0; l < 4; ++l) answers[i + static_cast<std::size_t>(l)] = query(o[l], m[l], max_range_m);
+      continue;
+    }
+    const __m128i ii = _mm_sub_epi32(_mm_cvttps_epi32(_mm_add_ps(fi, two)), _mm_set1_epi32(2));
+    const __m128i jj = _mm_sub_epi32(_mm_cvttps_epi32(_mm_add_ps(fj, two)), _mm_set1_epi32(2));
+    const __m128 fi0 = _mm_cvtepi32_ps(ii), fj0 = _mm_cvtepi32_ps(jj);
+    const __m128 inv_cm = _mm_div_ps(texel, _mm_or_ps(_mm_and_ps(plain, cm), _mm_andnot_ps(plain, one)));
+    const __m128 ga = _mm_mul_ps(_mm_xor_ps(dot(mx, my, mz, e1x, e1y, e1z), sign), inv_cm);
+    const __m128 gb = _mm_mul_ps(_mm_xor_ps(dot(mx, my, mz, e2x, e2y, e2z), sign), inv_cm);
+    const __m128 base =
+        _mm_add_ps(_mm_add_ps(_mm_add_ps(so, bias), _mm_mul_ps(ga, _mm_sub_ps(fi0, fi))), _mm_mul_ps(gb, _mm_sub_ps(fj0, fj)));
+    alignas(16) int32_t iv[4], jv[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(iv), ii);
+    _mm_store_si128(reinterpret_cast<__m128i*>(jv), jj);
+    alignas(16) float h00[4], h10[4], h01[4], h11[4];
+    for (int l = 0; l < 4; ++l) {
+      if ((plain_lanes >> l & 1) == 0) {
+        h00[l] = h10[l] = h01[l] = h11[l] = 0.0f;
+        continue;
+      }
+      const std::size_t c0 = column_offset(iv[l]), c1 = column_offset(iv[l] + 1);
+      const std::size_t r0 = row_offset(jv[l]), r1 = row_offset(jv[l] + 1);
+      h00[l] = at(c0 + r0);
+      h10[l] = at(c1 + r0);
+      h01[l] = at(c0 + r1);
+      h11[l] = at(c1 + r1);
+    }
+    const __m128 b00 = _mm_cmpgt_ps(_mm_load_ps(h00), base);
+    const __m128 b10 = _mm_cmpgt_ps(_mm_load_ps(h10), _mm_add_ps(base, ga));
+    const __m128 b01 = _mm_cmpgt_ps(_mm_load_ps(h01), _mm_add_ps(base, gb));
+    const __m128 b11 = _mm_cmpgt_ps(_mm_load_ps(h11), _mm_add_ps(_mm_add_ps(base, ga), gb));
+    const __m128 all = _mm_and_ps(_mm_and_ps(b00, b10), _mm_and_ps(b01, b11));
+    const __m128 none = _mm_andnot_ps(_mm_or_ps(_mm_or_ps(b00, b10), _mm_or_ps(b01, b11)), _mm_castsi128_ps(_mm_set1_epi32(-1)));
+    const __m128 wi = _mm_sub_ps(fi, fi0), wj = _mm_sub_ps(fj, fj0);
+    const __m128 owi = _mm_sub_ps(one, wi), owj = _mm_sub_ps(one, wj);
+    const __m128 f = _mm_add_ps(
+        _mm_mul_ps(owj, _mm_add_ps(_mm_mul_ps(owi, _mm_and_ps(b00, one)), _mm_mul_ps(wi, _mm_and_ps(b10, one)))),
+        _mm_mul_ps(wj, _mm_add_ps(_mm_mul_ps(owi, _mm_and_ps(b01, one)), _mm_mul_ps(wi, _mm_and_ps(b11, one)))));
+    const int free_lanes = _mm_movemask_ps(_mm_or_ps(none, _mm_andnot_ps(all, _mm_cmplt_ps(f, margin))));
+    const int blocked_lanes = _mm_movemask_ps(_mm_or_ps(all, _mm_andnot_ps(none, _mm_cmpgt_ps(f, upper))));
+    for (int l = 0; l < 4; ++l) {
+      Answer& a = answers[i + static_cast<std::size_t>(l)];
+      if ((plain_lanes >> l & 1) == 0) {
+        a = query(o[l], m[l], max_range_m);
+      } else {
+        a = (free_lanes >> l & 1) != 0 ? Answer::kFree : (blocked_lanes >> l & 1) != 0 ? Answer::kBlocked : Answer::kUnknown;
+      }
+    }
+  }
+#endif
+  for (; i < n; ++i) answers[i] = query(origins_world[i], receiver_normals_world[i], max_range_m);
+}
+
+}  // namespace cornfusion::sim

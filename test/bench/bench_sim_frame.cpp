@@ -1,0 +1,268 @@
+// Whole simulated frames over the default corn field on one thread: the RGB-D camera through Embree
+// rays (the baseline) and through the fast path (rasterised visibility, sun shadow map), the shadows
+// alone both ways, the LiDAR sweep and a second of IMU samples; then what the rig (camera 30 Hz,
+// LiDAR 10 Hz, IMU 200 Hz) costs per simulated second. The target: >= 1.5 x real time on one
+// core, i.e. <= 667 ms of CPU per simulated second.
+//
+// Thread CPU time (CLOCK_THREAD_CPUTIME_ID), medians (and minima) over `rounds` x 12 poses along the
+// default trajectory. On a shared VM the steal time counts as the thread's CPU time: the minima are
+// closer to an idle machine, the medians are what the run gave; compare ratios within one run.
+// Usage: bench_sim_frame [rounds (default 3)]
+#include <time.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "cornfusion/sim/camera.hpp"
+#include "cornfusion/sim/field.hpp"
+#include "cornfusion/sim/imu.hpp"
+#include "cornfusion/sim/lidar.hpp"
+#include "cornfusion/sim/mesh.hpp"
+#include "cornfusion/sim/rig.hpp"
+#include "cornfusion/sim/scene.hpp"
+#include "cornfusion/sim/trajectory.hpp"
+
+namespace cs = cornfusion::sim;
+
+namespace {
+
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+struct Stat {
+  double median = 0.0;
+  double min = 0.0;
+};
+
+Stat stat_of(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  if (n == 0) return {};
+  return {n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]), v.front()};
+}
+
+std::string cpu_model() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("model name", 0) == 0) {
+      const auto colon = line.find(':');
+      return colon == std::string::npos ? line : line.substr(colon + 2);
+    }
+  }
+  return "unknown";
+}
+
+std::string load_average() {
+  std::ifstream in("/proc/loadavg");
+  std::string a, b, c;
+  in >> a >> b >> c;
+  return a + " " + b + " " + c;
+}
+
+void print_row(const char* what, const Stat& s, double baseline_median) {
+  std::printf("  %-44s %8.2f ms  (min %7.2f)  x%.2f\n", what, s.median, s.min,
+              s.median > 0.0 ? baseline_median / s.median : 0.0);
+}
+
+cs::PinholeView view_of(const cs::RgbdCamera& cam, const Eigen::Isometry3d& T) {
+  cs::PinholeView v;
+  v.width = cam.intrinsics().width;
+  v.height = cam.intrinsics().height;
+  v.fx_px = cam.intrinsics().fx_px;
+  v.fy_px = cam.intrinsics().fy_px;
+  v.cx_px = cam.intrinsics().cx_px;
+  v.cy_px = cam.intrinsics().cy_px;
+  v.R_world_optical = T.linear();
+  v.origin_world = T.translation();
+  return v;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int rounds = argc > 1 ? std::max(1, std::atoi(argv[1])) : 3;
+  std::printf("bench_sim_frame: one thread, thread CPU time, medians (min) over %d x 12 poses\n", rounds);
+  std::printf("machine: %s, load average %s\n", cpu_model().c_str(), load_average().c_str());
+
+  double t0 = thread_cpu_ms();
+  const cs::Field field = cs::generate_field(cs::FieldParams{});
+  const std::vector<cs::TriangleMesh> meshes = cs::mesh_field(field);
+  const double t1 = thread_cpu_ms();
+  cs::EmbreeSceneOptions so;
+  so.build_threads = 1;
+  cs::EmbreeScene scene(meshes, so);
+  const double t2 = thread_cpu_ms();
+  const Eigen::Vector3f sun = cs::Illumination{}.sun_direction_world.normalized().cast<float>();
+  scene.prepare_shadow_map(sun);
+  const double t3 = thread_cpu_ms();
+  std::printf("default field: %zu geometries, %zu triangles; field + meshes %.0f ms, scene (BVH + raster) %.0f ms, "
+              "sun shadow map (%.0f mm texels) %.0f ms\n",
+              scene.geometry_count(), scene.triangle_count(), t1 - t0, t2 - t1, 1e3 * static_cast<double>(so.shadow_map.texel_m),
+              t3 - t2);
+
+  const cs::Extrinsics rig = cs::make_extrinsics(cs::RigParams{});
+  cs::TrajectoryParams tp;
+  tp.start_x_m = -0.3;  // the simulator component's default: the robot drives from x = -0.3 m into the field
+  const cs::Trajectory traj(tp);
+  std::vector<double> times;
+  for (int k = 0; k < 12; ++k) times.push_back(2.0 * k);
+
+  // ---- camera frames ------------------------------------------------------------------------------
+  auto camera = [&](cs::CameraVisibility vis, cs::ShadowMethod sm, bool shadows) {
+    cs::CameraParams cp;
+    cp.visibility = vis;
+    cp.shadow_method = sm;
+    const cs::RgbdCamera cam(cp);
+    cs::Illumination light;
+    light.cast_shadows = shadows;
+    std::mt19937_64 rng(3);
+    std::vector<double> ms;
+    for (int r = 0; r < rounds; ++r) {
+      for (double t : times) {
+        const Eigen::Isometry3d T = traj.T_world_base(t) * rig.T_base_camera_optical;
+        const double a = thread_cpu_ms();
+        const cs::RgbdFrame f = cam.render(scene, T, light, rng);
+        ms.push_back(thread_cpu_ms() - a);
+      }
+    }
+    return stat_of(ms);
+  };
+  using V = cs::CameraVisibility;
+  using S = cs::ShadowMethod;
+  const Stat cam_base = camera(V::kRays, S::kRays, true);
+  const Stat cam_rays_noshadow = camera(V::kRays, S::kRays, false);
+  const Stat cam_raster_rays = camera(V::kRaster, S::kRays, true);
+  const Stat cam_raster_noshadow = camera(V::kRaster, S::kRays, false);
+  const Stat cam_fast = camera(V::kRaster, S::kShadowMap, true);
+  std::printf("camera 640x480 frame (ratio: baseline / this)\n");
+  print_row("Embree rays + shadow rays (baseline)", cam_base, cam_base.median);
+  print_row("Embree rays, no shadows", cam_rays_noshadow, cam_base.median);
+  print_row("raster + shadow rays", cam_raster_rays, cam_base.median);
+  print_row("raster, no shadows", cam_raster_noshadow, cam_base.median);
+  print_row("raster + shadow map (fast path, default)", cam_fast, cam_base.median);
+
+  // ---- the parts: primary visibility and shadows on their own, with agreement ---------------------
+  {
+    const cs::RgbdCamera cam{cs::CameraParams{}};
+    const std::size_t n = static_cast<std::size_t>(cam.intrinsics().width) * static_cast<std::size_t>(cam.intrinsics().height);
+    std::vector<uint32_t> keys(n);
+    std::vector<cs::RayHit> by_raster(n), by_rays(n);
+    std::vector<double> ms_raster, ms_resolve, ms_cast, ms_sh_rays, ms_sh_map;
+    std::size_t px = 0, same_id = 0, shadow_rays = 0, same_shadow = 0;
+    for (double t : times) {
+      const Eigen::Isometry3d T = traj.T_world_base(t) * rig.T_base_camera_optical;
+      const cs::PinholeView view = view_of(cam, T);
+      std::vector<Eigen::Vector3f> o(n, T.translation().cast<float>()), d;
+      d.reserve(n);
+      for (int y = 0; y < view.height; ++y) {
+        for (int x = 0; x < view.width; ++x) {
+          const Eigen::Vector3d r((x - view.cx_px) / view.fx_px, (y - view.cy_px) / view.fy_px, 1.0);
+          d.push_back(T.linear().cast<float>() * r.normalized().cast<float>());
+        }
+      }
+      constexpr std::size_t kBand = 640 * 16;
+      double a = thread_cpu_ms();
+      scene.rasterize(view, 50.0f, keys.data());
+      ms_raster.push_back(thread_cpu_ms() - a);
+      a = thread_cpu_ms();
+      for (std::size_t i0 = 0; i0 < n; i0 += kBand)
+        scene.resolve(o.data() + i0, d.data() + i0, keys.data() + i0, std::min(kBand, n - i0), 50.0f, by_raster.data() + i0);
+      ms_resolve.push_back(thread_cpu_ms() - a);
+      a = thread_cpu_ms();
+      for (std::size_t i0 = 0; i0 < n; i0 += kBand)
+        scene.cast(o.data() + i0, d.data() + i0, std::min(kBand, n - i0), 50.0f, by_rays.data() + i0);
+      ms_cast.push_back(thread_cpu_ms() - a);
+      for (std::size_t i = 0; i < n; ++i) same_id += by_raster[i].instance_id == by_rays[i].instance_id;
+      px += n;
+      // The camera's shadow rays of this view (lit side of every hit), through rays and the map.
+      std::vector<Eigen::Vector3f> so_, m_;
+      for (std::size_t i = 0; i < n; ++i) {
+        const cs::RayHit& h = by_rays[i];
+        if (!h.hit) continue;
+        const float c = h.normal_world.dot(sun);
+        if (!(c > 0.0f || (c < 0.0f && h.object_class == 1))) continue;
+        const float side = c > 0.0f ? 1.0f : -1.0f;
+        const float eps = 2e-3f + 1e-4f * h.distance_m;
+        so_.push_back(o[i] + d[i] * h.distance_m + h.normal_world * (side * eps) + sun * eps);
+        m_.push_back(h.normal_world * side);
+      }
+      const std::vector<Eigen::Vector3f> sd(so_.size(), sun);
+      std::vector<uint8_t> b_rays(so_.size()), b_map(so_.size());
+      a = thread_cpu_ms();
+      for (std::size_t i0 = 0; i0 < so_.size(); i0 += kBand)
+        scene.occluded(so_.data() + i0, sd.data() + i0, std::min(kBand, so_.size() - i0), 1000.0f, b_rays.data() + i0);
+      ms_sh_rays.push_back(thread_cpu_ms() - a);
+      a = thread_cpu_ms();
+      for (std::size_t i0 = 0; i0 < so_.size(); i0 += kBand)
+        scene.occluded_parallel(sun, so_.data() + i0, m_.data() + i0, std::min(kBand, so_.size() - i0), 1000.0f, b_map.data() + i0);
+      ms_sh_map.push_back(thread_cpu_ms() - a);
+      for (std::size_t i = 0; i < so_.size(); ++i) same_shadow += b_rays[i] == b_map[i];
+      shadow_rays += so_.size();
+    }
+    const Stat cast = stat_of(ms_cast), sh_rays = stat_of(ms_sh_rays);
+    std::printf("primary visibility of all 307200 pixels (12 poses; instance ids agree on %.3f %% of pixels)\n",
+                100.0 * static_cast<double>(same_id) / static_cast<double>(px));
+    print_row("Embree cast(), 16-row bands", cast, cast.median);
+    print_row("rasterize()", stat_of(ms_raster), cast.median);
+    print_row("resolve()", stat_of(ms_resolve), cast.median);
+    std::printf("shadows of the lit pixels (~%zu rays per frame; map and rays agree on %.3f %%)\n",
+                shadow_rays / times.size(), 100.0 * static_cast<double>(same_shadow) / static_cast<double>(shadow_rays));
+    print_row("shadow rays, occluded()", sh_rays, sh_rays.median);
+    print_row("shadow map, occluded_parallel()", stat_of(ms_sh_map), sh_rays.median);
+  }
+
+  // ---- LiDAR sweep, IMU ---------------------------------------------------------------------------
+  const cs::SpinningLidar lidar{cs::LidarParams{}};
+  std::vector<double> lms;
+  {
+    std::mt19937_64 rng(5);
+    for (int r = 0; r < rounds; ++r) {
+      for (double t : times) {
+        const Eigen::Isometry3d A = traj.T_world_base(t) * rig.T_base_lidar;
+        const Eigen::Isometry3d B = traj.T_world_base(t + lidar.period_s()) * rig.T_base_lidar;
+        const double a = thread_cpu_ms();
+        const cs::LidarScan s = lidar.scan(scene, A, B, rng);
+        lms.push_back(thread_cpu_ms() - a);
+      }
+    }
+  }
+  std::vector<double> ims;
+  {
+    cs::ImuModel imu(cs::ImuParams{}, rig.T_base_imu, 1);
+    double t = 0.0;
+    for (int r = 0; r < 10 * rounds; ++r) {
+      const double a = thread_cpu_ms();
+      for (int k = 0; k < 200; ++k) {
+        const cs::ImuSample s = imu.measure(traj, t);
+        (void)s;
+        t += imu.period_s();
+      }
+      ims.push_back(thread_cpu_ms() - a);
+    }
+  }
+  const Stat lidar_ms = stat_of(lms), imu_ms = stat_of(ims);
+  std::printf("LiDAR sweep 16 x 1800 (ring-ordered casts)     %8.2f ms  (min %7.2f)\n", lidar_ms.median, lidar_ms.min);
+  std::printf("IMU, one second (200 samples)                   %8.2f ms  (min %7.2f)\n", imu_ms.median, imu_ms.min);
+
+  // ---- simulated seconds per CPU second -------------------------------------------------------------
+  auto rig_line = [&](const char* what, double cam_ms, double lidar_frame_ms, double imu_s_ms) {
+    const double per_s = 30.0 * cam_ms + 10.0 * lidar_frame_ms + imu_s_ms;
+    std::printf("  %-26s camera %5.2f x, LiDAR %6.2f x, IMU %7.1f x; rig %6.0f ms CPU per sim s = %.2f x real time%s\n",
+                what, 1000.0 / (30.0 * cam_ms), 1000.0 / (10.0 * lidar_frame_ms), 1000.0 / imu_s_ms, per_s, 1000.0 / per_s,
+                per_s <= 1000.0 / 1.5 ? " (>= 1.5 x: met)" : " (< 1.5 x)");
+  };
+  std::printf("simulated seconds per CPU second (camera 30 Hz, LiDAR 10 Hz, IMU 200 Hz; one core)\n");
+  rig_line("baseline, medians", cam_base.median, lidar_ms.median, imu_ms.median);
+  rig_line("fast path, medians", cam_fast.median, lidar_ms.median, imu_ms.median);
+  rig_line("fast path, minima", cam_fast.min, lidar_ms.min, imu_ms.min);
+  return 0;
+}

@@ -1,0 +1,99 @@
+// bench_sim_rig: simulated seconds per second of CPU for the default rig (camera 30 Hz + LiDAR 10 Hz + IMU
+// 200 Hz) over a scenario, per sensor and together, on one thread — what FieldSimulator does per sim second,
+// without the publishing. The target: >= 1.5 sim s per s for the whole rig on one core.
+//   build/bin/bench_sim_rig [SCENARIO_SIM_SECONDS=3] [--truth]
+// The scenario is `drive` (config/scenarios/drive.yaml's values are SimulationParams' defaults). --truth adds
+// the per-object ground truth with every 3rd camera frame (what the component does while someone reads it).
+#include <time.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+
+#include "cornfusion/sim/scene.hpp"
+#include "cornfusion/sim/simulation.hpp"
+
+namespace {
+
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+std::string cpu_model() {
+  std::ifstream f("/proc/cpuinfo");
+  for (std::string line; std::getline(f, line);) {
+    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+  }
+  return "?";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  double sim_seconds = 3.0;
+  bool truth = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--truth") {
+      truth = true;
+    } else {
+      sim_seconds = std::atof(argv[i]);
+    }
+  }
+  double load[3] = {0, 0, 0};
+  if (FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf %lf %lf", &load[0], &load[1], &load[2]) != 3) load[0] = -1;
+    std::fclose(f);
+  }
+  std::printf("bench_sim_rig: scenario drive, %.1f sim s, one thread, thread CPU time%s\n", sim_seconds,
+              truth ? ", per-object truth every 3rd frame" : "");
+  std::printf("machine: %s, load average %.2f %.2f %.2f\n", cpu_model().c_str(), load[0], load[1], load[2]);
+
+  cornfusion::sim::SimulationParams p;  // drive: the defaults
+  const double t_build0 = thread_cpu_s();
+  cornfusion::sim::Simulation sim(p);
+  std::printf("field + scene: %zu plants, %zu triangles, built in %.0f ms\n", sim.field().plants.size(),
+              sim.scene().triangle_count(), 1e3 * (thread_cpu_s() - t_build0));
+
+  const auto end_ns = static_cast<int64_t>(sim_seconds * 1e9);
+  double camera_s = 0, lidar_s = 0, imu_s = 0, truth_s = 0;
+  int64_t frames = 0, sweeps = 0, samples = 0;
+  for (int64_t k = 0; sim.camera_time_ns(k) < end_ns; ++k) {
+    const double t0 = thread_cpu_s();
+    const cornfusion::sim::CameraShot shot = sim.camera_frame(k);
+    camera_s += thread_cpu_s() - t0;
+    ++frames;
+    if (truth && k % 3 == 0) {
+      const double t1 = thread_cpu_s();
+      (void)sim.object_truth(shot);
+      truth_s += thread_cpu_s() - t1;
+    }
+  }
+  for (int64_t k = 0; sim.lidar_start_ns(k + 1) <= end_ns; ++k) {
+    const double t0 = thread_cpu_s();
+    (void)sim.lidar_sweep(k);
+    lidar_s += thread_cpu_s() - t0;
+    ++sweeps;
+  }
+  for (int64_t k = 0; sim.imu_time_ns(k) < end_ns; ++k) {
+    const double t0 = thread_cpu_s();
+    (void)sim.imu_sample(k);
+    imu_s += thread_cpu_s() - t0;
+    ++samples;
+  }
+  const double total = camera_s + lidar_s + imu_s + truth_s;
+  auto line = [&](const char* what, int64_t n, double cpu_s) {
+    std::printf("  %-26s %5lld events  %8.2f ms each  %7.2f sim s per CPU s\n", what, static_cast<long long>(n),
+                n > 0 ? 1e3 * cpu_s / static_cast<double>(n) : 0.0, cpu_s > 0 ? sim_seconds / cpu_s : 0.0);
+  };
+  line("camera 640x480 @ 30 Hz", frames, camera_s);
+  line("LiDAR 16x1800 @ 10 Hz", sweeps, lidar_s);
+  line("IMU @ 200 Hz", samples, imu_s);
+  if (truth) line("per-object truth @ 10 Hz", frames / 3 + 1, truth_s);
+  std::printf("  whole rig: %.2f sim s per CPU s (target >= 1.5); camera share %.0f %%\n", sim_seconds / total,
+              100.0 * camera_s / total);
+  return 0;
+}

@@ -1,0 +1,395 @@
+// The camera's fast path (raster_caster.hpp): rasterised primary visibility and the sun shadow map
+// against Embree rays over the default field; near-plane handling, watertight edges, updates.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <random>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include "cornfusion/sim/camera.hpp"
+#include "cornfusion/sim/field.hpp"
+#include "cornfusion/sim/mesh.hpp"
+#include "cornfusion/sim/raster.hpp"
+#include "cornfusion/sim/rig.hpp"
+#include "cornfusion/sim/scene.hpp"
+#include "cornfusion/sim/shadow_map.hpp"
+#include "cornfusion/sim/trajectory.hpp"
+
+namespace cornfusion::sim {
+namespace {
+
+const Field& default_field() {
+  static const Field field = generate_field(FieldParams{});
+  return field;
+}
+
+/// The default field's scene (one per test binary; the shadow-map tests build its map).
+EmbreeScene& default_scene() {
+  static EmbreeScene scene(mesh_field(default_field()));
+  return scene;
+}
+
+/// The rig's colour camera along the default trajectory (start x = -0.3 m, 0.1 m/s) at `t_s`.
+Eigen::Isometry3d camera_pose(double t_s) {
+  TrajectoryParams tp;
+  tp.start_x_m = -0.3;
+  const Trajectory traj(tp);
+  return traj.T_world_base(t_s) * make_extrinsics(RigParams{}).T_base_camera_optical;
+}
+
+/// Noise-free camera (the truth images and the colour are then functions of the hits alone).
+CameraParams quiet(CameraVisibility visibility, ShadowMethod shadows) {
+  CameraParams p;
+  p.color_noise_std = 0.0;
+  p.visibility = visibility;
+  p.shadow_method = shadows;
+  return p;
+}
+
+PinholeView view_of(const RgbdCamera& cam, const Eigen::Isometry3d& T_world_optical) {
+  PinholeView v;
+  v.width = cam.intrinsics().width;
+  v.height = cam.intrinsics().height;
+  v.fx_px = cam.intrinsics().fx_px;
+  v.fy_px = cam.intrinsics().fy_px;
+  v.cx_px = cam.intrinsics().cx_px;
+  v.cy_px = cam.intrinsics().cy_px;
+  v.R_world_optical = T_world_optical.linear();
+  v.origin_world = T_world_optical.translation();
+  return v;
+}
+
+/// Pixel rays of a view, row-major, as RgbdCamera makes them.
+void pixel_rays(const PinholeView& v, std::vector<Eigen::Vector3f>* o, std::vector<Eigen::Vector3f>* d) {
+  o->assign(static_cast<std::size_t>(v.width) * static_cast<std::size_t>(v.height), v.origin_world.cast<float>());
+  d->clear();
+  const Eigen::Matrix3f R = v.R_world_optical.cast<float>();
+  for (int y = 0; y < v.height; ++y) {
+    for (int x = 0; x < v.width; ++x) {
+      const Eigen::Vector3d r((x - v.cx_px) / v.fx_px, (y - v.cy_px) / v.fy_px, 1.0);
+      d->push_back(R * r.normalized().cast<float>());
+    }
+  }
+}
+
+/// How two sets of hits of the same rays compare. Pixel centres on a triangle edge may go to either
+/// triangle (the raster is watertight, Embree's float test occasionally lets such a ray through to
+/// what lies behind), so the depth and normal checks count pixels instead of taking the worst one.
+struct Agreement {
+  double ids = 0.0;             ///< fraction of rays with the same instance id
+  double depth_off = 0.0;       ///< fraction of rays with the same id but distances > 1 mm apart
+  double normal_off = 0.0;      ///< fraction of rays with the same id but normals > 2.6 deg apart
+  bool labels_equal = true;     ///< class and plant id equal wherever the ids agree
+};
+
+Agreement compare(const std::vector<RayHit>& a, const std::vector<RayHit>& b) {
+  Agreement r;
+  std::size_t same = 0, depth_off = 0, normal_off = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (a[i].instance_id != b[i].instance_id) continue;
+    ++same;
+    if (!a[i].hit) continue;
+    depth_off += std::fabs(a[i].distance_m - b[i].distance_m) > 1e-3f;
+    normal_off += a[i].normal_world.dot(b[i].normal_world) < 0.999f;
+    r.labels_equal = r.labels_equal && a[i].object_class == b[i].object_class && a[i].plant_id == b[i].plant_id;
+  }
+  const auto total = static_cast<double>(a.size());
+  r.ids = static_cast<double>(same) / total;
+  r.depth_off = static_cast<double>(depth_off) / total;
+  r.normal_off = static_cast<double>(normal_off) / total;
+  return r;
+}
+
+/// rasterize() + resolve() vs cast() over one view.
+Agreement raster_vs_rays(const EmbreeScene& scene, const PinholeView& view, float max_range_m = 50.0f) {
+  std::vector<Eigen::Vector3f> o, d;
+  pixel_rays(view, &o, &d);
+  std::vector<uint32_t> keys(o.size());
+  EXPECT_TRUE(scene.rasterize(view, max_range_m, keys.data()));
+  std::vector<RayHit> fast(o.size()), rays(o.size());
+  scene.resolve(o.data(), d.data(), keys.data(), o.size(), max_range_m, fast.data());
+  scene.cast(o.data(), d.data(), o.size(), max_range_m, rays.data());
+  return compare(fast, rays);
+}
+
+// ---- primary visibility ---------------------------------------------------------------------------
+
+TEST(SimRaster, ResolvedHitsMatchEmbreeRaysOnTheDefaultField) {
+  const RgbdCamera cam{CameraParams{}};
+  for (double t : {0.0, 7.0, 15.0, 22.0}) {
+    const Agreement a = raster_vs_rays(default_scene(), view_of(cam, camera_pose(t)));
+    EXPECT_GE(a.ids, 0.995) << "t " << t;
+    EXPECT_LE(a.depth_off, 1e-4) << "t " << t;  // 30 of 307200 pixels: edge ties within one object
+    EXPECT_LE(a.normal_off, 1e-3) << "t " << t;
+    EXPECT_TRUE(a.labels_equal) << "t " << t;
+  }
+}
+
+TEST(SimRaster, CameraImagesMatchTheRayCastCamera) {
+  const RgbdCamera rays(quiet(CameraVisibility::kRays, ShadowMethod::kRays));
+  const RgbdCamera fast(quiet(CameraVisibility::kRaster, ShadowMethod::kRays));
+  Illumination light;
+  light.cast_shadows = false;
+  for (double t : {3.0, 18.0}) {
+    std::mt19937_64 rng_a(5), rng_b(5);
+    const RgbdFrame a = rays.render(default_scene(), camera_pose(t), light, rng_a);
+    const RgbdFrame b = fast.render(default_scene(), camera_pose(t), light, rng_b);
+    const cv::Mat same = a.instance_id == b.instance_id;
+    EXPECT_GE(cv::countNonZero(same), static_cast<int>(0.995 * static_cast<double>(a.instance_id.total()))) << "t " << t;
+    cv::Mat dz;
+    cv::absdiff(a.true_depth_m, b.true_depth_m, dz);
+    EXPECT_LE(cv::countNonZero((dz > 1e-3) & same), 30) << "t " << t;  // edge ties (see Agreement)
+    EXPECT_EQ(cv::countNonZero((a.object_class != b.object_class) & same), 0) << "t " << t;
+    // Colour: same up to rounding of the normals (one digital number) where the ids agree.
+    cv::Mat drgb;
+    cv::absdiff(a.rgb8, b.rgb8, drgb);
+    const cv::Mat off = (drgb.reshape(1, drgb.rows * drgb.cols) > 1);
+    EXPECT_LE(cv::countNonZero(off), static_cast<int>(0.01 * static_cast<double>(a.instance_id.total()))) << "t " << t;
+  }
+}
+
+TEST(SimRaster, SameSeedGivesBitIdenticalFastFrames) {
+  const RgbdCamera cam{CameraParams{}};  // defaults: raster + shadow map, with noise
+  auto render = [&](uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    return cam.render(default_scene(), camera_pose(5.0), Illumination{}, rng);
+  };
+  const RgbdFrame a = render(11), b = render(11), c = render(12);
+  EXPECT_EQ(cv::norm(a.rgb8, b.rgb8, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(a.depth_mm, b.depth_mm, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(a.instance_id, b.instance_id, cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::norm(a.rgb8, c.rgb8, cv::NORM_L1), 0.0);
+}
+
+// ---- near plane, edges, give-up ---------------------------------------------------------------------
+
+/// One labelled mesh (instance `id`, soil class) from triangles.
+TriangleMesh mesh_of(const std::vector<Eigen::Vector3f>& v, const std::vector<std::array<uint32_t, 3>>& t, uint32_t id) {
+  TriangleMesh m;
+  m.vertices_world = v;
+  m.triangles = t;
+  m.instance_ids.assign(t.size(), id);
+  m.object_classes.assign(t.size(), 0);
+  m.plant_ids.assign(t.size(), 0);
+  return m;
+}
+
+PinholeView small_view(const Eigen::Isometry3d& T_world_optical, int width = 160, int height = 120) {
+  const PinholeIntrinsics k = pinhole_from_fov(width, height, 69.4, 42.5);
+  PinholeView v;
+  v.width = k.width;
+  v.height = k.height;
+  v.fx_px = k.fx_px;
+  v.fy_px = k.fy_px;
+  v.cx_px = k.cx_px;
+  v.cy_px = k.cy_px;
+  v.R_world_optical = T_world_optical.linear();
+  v.origin_world = T_world_optical.translation();
+  return v;
+}
+
+TEST(SimRaster, TrianglesCrossingOrBehindTheCameraMatchRays) {
+  // Optical frame = world. A floor triangle reaching 2 m behind the camera (crosses z = 0), one wholly
+  // behind it, and a wall triangle in front.
+  const EmbreeScene scene({mesh_of({{-3, 0.3f, -2}, {3, 0.3f, -2}, {0, 0.3f, 6}}, {{0, 1, 2}}, 1),
+                           mesh_of({{-1, -1, -0.5f}, {1, -1, -0.5f}, {0, 1, -0.2f}}, {{0, 1, 2}}, 2),
+                           mesh_of({{-2, -2, 3}, {2, -2, 3}, {0, 2, 3}}, {{0, 1, 2}}, 3)});
+  for (double yaw_deg : {0.0, 40.0, 80.0}) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::AngleAxisd(yaw_deg * 3.14159265358979 / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    const Agreement a = raster_vs_rays(scene, small_view(T));
+    EXPECT_GE(a.ids, 0.99) << "yaw " << yaw_deg;  // only pixels on triangle edges may differ
+    EXPECT_EQ(a.depth_off, 0.0) << "yaw " << yaw_deg;
+  }
+}
+
+TEST(SimRaster, ATriangleThroughTheOpticalCentreFallsBackToRays) {
+  const EmbreeScene scene({mesh_of({{-1, 0, -1}, {1, 0, -1}, {0, 0, 1}}, {{0, 1, 2}}, 1),  // contains the origin
+                           mesh_of({{-2, -2, 3}, {2, -2, 3}, {0, 2, 3}}, {{0, 1, 2}}, 2)});
+  const PinholeView view = small_view(Eigen::Isometry3d::Identity());
+  std::vector<uint32_t> keys(static_cast<std::size_t>(view.width * view.height));
+  EXPECT_FALSE(scene.rasterize(view, 50.0f, keys.data()));
+  // The camera then casts rays: the same frame as with visibility = kRays.
+  CameraParams p = quiet(CameraVisibility::kRaster, ShadowMethod::kRays);
+  p.width = 160;
+  p.height = 120;
+  const RgbdCamera fast(p);
+  p.visibility = CameraVisibility::kRays;
+  const RgbdCamera rays(p);
+  std::mt19937_64 ra(1), rb(1);
+  const RgbdFrame a = fast.render(scene, Eigen::Isometry3d::Identity(), Illumination{}, ra);
+  const RgbdFrame b = rays.render(scene, Eigen::Isometry3d::Identity(), Illumination{}, rb);
+  EXPECT_EQ(cv::norm(a.instance_id, b.instance_id, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(a.depth_mm, b.depth_mm, cv::NORM_INF), 0.0);
+}
+
+TEST(SimRaster, SharedEdgesLeaveNoCracks) {
+  // A fan of 64 thin triangles around (0, 0, 2) covering the whole view, and a far wall behind it: no
+  // pixel may see the wall through a crack between two fan triangles.
+  std::vector<Eigen::Vector3f> v{{0.0f, 0.0f, 2.0f}};
+  std::vector<std::array<uint32_t, 3>> t;
+  for (uint32_t k = 0; k < 64; ++k) {
+    const double a = 2.0 * 3.14159265358979 * k / 64.0;
+    v.emplace_back(static_cast<float>(10.0 * std::cos(a)), static_cast<float>(10.0 * std::sin(a)), 2.0f + 0.01f * static_cast<float>(k));
+    t.push_back({0u, 1u + k, 1u + (k + 1) % 64});
+  }
+  const EmbreeScene scene({mesh_of(v, t, 1), mesh_of({{-50, -50, 20}, {50, -50, 20}, {0, 50, 20}}, {{0, 1, 2}}, 2)});
+  const PinholeView view = small_view(Eigen::Isometry3d::Identity());
+  std::vector<uint32_t> keys(static_cast<std::size_t>(view.width * view.height));
+  ASSERT_TRUE(scene.rasterize(view, 50.0f, keys.data()));
+  std::vector<Eigen::Vector3f> o, d;
+  pixel_rays(view, &o, &d);
+  std::vector<RayHit> hits(o.size());
+  scene.resolve(o.data(), d.data(), keys.data(), o.size(), 50.0f, hits.data());
+  for (std::size_t i = 0; i < hits.size(); ++i) ASSERT_EQ(hits[i].instance_id, 1u) << "pixel " << i;
+}
+
+TEST(SimRaster, OddImageSizesMatchRays) {
+  // Rows that are not a multiple of 4 pixels (the raster pads them) and tiny images, on the default field.
+  for (const auto& [w, h] : std::vector<std::pair<int, int>>{{157, 101}, {3, 2}, {1, 1}, {642, 5}}) {
+    const Agreement a = raster_vs_rays(default_scene(), small_view(camera_pose(4.0), w, h));
+    EXPECT_GE(a.ids, w * h > 100 ? 0.99 : 1.0) << w << " x " << h;
+    EXPECT_EQ(a.depth_off, 0.0) << w << " x " << h;
+  }
+}
+
+TEST(SimRaster, MaxRangeCutsFarTriangles) {
+  const EmbreeScene scene({mesh_of({{-2, -2, 3}, {2, -2, 3}, {0, 2, 3}}, {{0, 1, 2}}, 1)});
+  const PinholeView view = small_view(Eigen::Isometry3d::Identity());
+  std::vector<uint32_t> keys(static_cast<std::size_t>(view.width * view.height));
+  ASSERT_TRUE(scene.rasterize(view, 2.5f, keys.data()));
+  for (uint32_t k : keys) ASSERT_EQ(k, RasterCaster::kMissKey);
+}
+
+TEST(SimRaster, RasterOffMeansNoRasterize) {
+  EmbreeSceneOptions opt;
+  opt.raster = false;
+  const EmbreeScene scene({mesh_of({{-2, -2, 3}, {2, -2, 3}, {0, 2, 3}}, {{0, 1, 2}}, 1)}, opt);
+  const PinholeView view = small_view(Eigen::Isometry3d::Identity());
+  std::vector<uint32_t> keys(static_cast<std::size_t>(view.width * view.height));
+  EXPECT_FALSE(scene.rasterize(view, 50.0f, keys.data()));
+}
+
+TEST(SimRaster, RejectsOutOfRangeIndices) {
+  TriangleRaster r;
+  EXPECT_THROW(r.set_object(0, {{0, 0, 0}, {1, 0, 0}}, {{0, 1, 2}}), std::invalid_argument);
+  EXPECT_THROW(r.set_object(0x80000000u, {}, {}), std::invalid_argument);
+}
+
+// ---- shadows ---------------------------------------------------------------------------------------
+
+/// Shadow-ray origins and receiver normals of a view's lit hits, as RgbdCamera makes them.
+void shadow_rays(const EmbreeScene& scene, const PinholeView& view, const Eigen::Vector3f& sun,
+                 std::vector<Eigen::Vector3f>* so, std::vector<Eigen::Vector3f>* normals) {
+  std::vector<Eigen::Vector3f> o, d;
+  pixel_rays(view, &o, &d);
+  std::vector<RayHit> hits(o.size());
+  scene.cast(o.data(), d.data(), o.size(), 50.0f, hits.data());
+  so->clear();
+  normals->clear();
+  for (std::size_t i = 0; i < hits.size(); ++i) {
+    const RayHit& h = hits[i];
+    if (!h.hit) continue;
+    const float c = h.normal_world.dot(sun);
+    if (!(c > 0.0f || (c < 0.0f && h.object_class == 1))) continue;
+    const float side = c > 0.0f ? 1.0f : -1.0f;
+    const float eps = 2e-3f + 1e-4f * h.distance_m;
+    so->push_back(o[i] + d[i] * h.distance_m + h.normal_world * (side * eps) + sun * eps);
+    normals->push_back(h.normal_world * side);
+  }
+}
+
+/// Fraction of shadow rays where occluded_parallel() (the map) and occluded() (rays) agree.
+double shadow_agreement(const EmbreeScene& scene, const PinholeView& view, const Eigen::Vector3f& sun) {
+  std::vector<Eigen::Vector3f> so, normals;
+  shadow_rays(scene, view, sun, &so, &normals);
+  std::vector<uint8_t> by_map(so.size()), by_rays(so.size());
+  scene.occluded_parallel(sun, so.data(), normals.data(), so.size(), 1000.0f, by_map.data());
+  const std::vector<Eigen::Vector3f> dirs(so.size(), sun);
+  scene.occluded(so.data(), dirs.data(), so.size(), 1000.0f, by_rays.data());
+  std::size_t same = 0;
+  for (std::size_t i = 0; i < so.size(); ++i) same += by_map[i] == by_rays[i];
+  return so.empty() ? 1.0 : static_cast<double>(same) / static_cast<double>(so.size());
+}
+
+TEST(SimShadowMap, AgreesWithShadowRaysOnTheDefaultField) {
+  const Eigen::Vector3f sun = Illumination{}.sun_direction_world.normalized().cast<float>();
+  const RgbdCamera cam{CameraParams{}};
+  for (double t : {0.0, 11.0, 21.0}) {
+    EXPECT_GE(shadow_agreement(default_scene(), view_of(cam, camera_pose(t)), sun), 0.99) << "t " << t;
+  }
+  Eigen::Vector3f built = Eigen::Vector3f::Zero();
+  ASSERT_TRUE(default_scene().shadow_map_direction(&built));
+  EXPECT_EQ(built, sun);
+  // Another sun direction: no map for it, so the rays answer (exactly).
+  const Eigen::Vector3f other = Eigen::Vector3f(-0.5f, 0.2f, 0.8f).normalized();
+  EXPECT_EQ(shadow_agreement(default_scene(), view_of(cam, camera_pose(5.0)), other), 1.0);
+}
+
+TEST(SimShadowMap, BatchQueriesAnswerAsSingleOnes) {
+  const Eigen::Vector3f sun = Illumination{}.sun_direction_world.normalized().cast<float>();
+  Eigen::AlignedBox3f box;
+  box.setEmpty();
+  for (const TriangleMesh& m : mesh_field(default_field()))
+    for (const auto& p : m.vertices_world) box.extend(p);
+  const SunShadowMap map(default_scene(), sun, box);
+  const RgbdCamera cam{CameraParams{}};
+  std::vector<Eigen::Vector3f> so, normals;
+  shadow_rays(default_scene(), view_of(cam, camera_pose(9.0)), sun, &so, &normals);
+  // Also the map's rim and beyond, and a ray too short to leave the box.
+  so.push_back(box.max() + Eigen::Vector3f(1.0f, 1.0f, 1.0f));
+  normals.push_back(sun);
+  so.push_back(box.min());
+  normals.push_back(sun);
+  std::vector<SunShadowMap::Answer> batch(so.size());
+  map.query(so.data(), normals.data(), so.size(), 1000.0f, batch.data());
+  std::size_t unknown = 0;
+  for (std::size_t i = 0; i < so.size(); ++i) {
+    ASSERT_EQ(batch[i], map.query(so[i], normals[i], 1000.0f)) << "ray " << i;
+    unknown += batch[i] == SunShadowMap::Answer::kUnknown;
+  }
+  EXPECT_LT(static_cast<double>(unknown), 0.15 * static_cast<double>(so.size()));
+  EXPECT_EQ(map.query(so[0], normals[0], 1e-3f), SunShadowMap::Answer::kUnknown);
+}
+
+TEST(SimShadowMap, UpdateObjectKeepsRasterAndMapInStep) {
+  FieldParams fp;
+  fp.rows_per_side = 1;
+  fp.plants_per_row = 6;
+  const Field field = generate_field(fp);
+  EmbreeScene scene(mesh_field(field));
+  const Eigen::Vector3f sun = Eigen::Vector3f(0.3f, -0.4f, 0.866f).normalized();
+  scene.prepare_shadow_map(sun);
+  // Lift every leaf of plant 2 by 10 cm (the camera sees them; their shadows move).
+  const Plant& plant = field.plants[1];
+  for (const Leaf& leaf : plant.leaves) {
+    TriangleMesh m = mesh_leaf(leaf, plant.plant_id);
+    for (auto& p : m.vertices_world) p.z() += 0.1f;
+    scene.update_object(leaf.instance_id, m);
+  }
+  const RgbdCamera cam{CameraParams{}};
+  Eigen::Isometry3d T = camera_pose(0.0);
+  const Agreement a = raster_vs_rays(scene, view_of(cam, T));
+  EXPECT_GE(a.ids, 0.995);
+  EXPECT_LE(a.depth_off, 1e-4);
+  EXPECT_GE(shadow_agreement(scene, view_of(cam, T), sun), 0.99);
+  // Hide a leaf entirely: no pixel may still show it.
+  const uint32_t hidden = plant.leaves[0].instance_id;
+  scene.update_object(hidden, TriangleMesh{});
+  std::vector<Eigen::Vector3f> o, d;
+  const PinholeView view = view_of(cam, T);
+  pixel_rays(view, &o, &d);
+  std::vector<uint32_t> keys(o.size());
+  ASSERT_TRUE(scene.rasterize(view, 50.0f, keys.data()));
+  std::vector<RayHit> hits(o.size());
+  scene.resolve(o.data(), d.data(), keys.data(), o.size(), 50.0f, hits.data());
+  for (const RayHit& h : hits) ASSERT_NE(h.instance_id, hidden);
+}
+
+}  // namespace
+}  // namespace cornfusion::sim
