@@ -10,6 +10,7 @@ arguments:
 processes:
   - name: sim
     use_sim_time: true
+    required: $(arg exit_at_end)   # the simulator's end ends the launch
     components:
       - class: cornfusion::sim::FieldSimulator
         name: simulator

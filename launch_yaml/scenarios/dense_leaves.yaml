@@ -1,6 +1,6 @@
 # Scenario dense_leaves: the simulator runs config/scenarios/dense_leaves.yaml (what it reproduces is described there and
 # in docs/simulator.md). The pipeline stages join this graph as they land; for now a second process
-# summarises every LiDAR sweep it receives over Fast DDS.
+# prints one line per LiDAR sweep about every stream it receives over Fast DDS.
 #   corn launch launch_yaml/scenarios/dense_leaves.yaml [seed:=2] [free_running:=true]
 #   corn sim render dense_leaves --frame 0
 arguments:
@@ -16,5 +16,5 @@ processes:
   - name: perception
     use_sim_time: true
     components:
-      - class: cornfusion::demo::ScanPrinter
+      - class: cornfusion::demo::SensorSummary
         name: summary

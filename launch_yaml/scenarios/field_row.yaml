@@ -1,6 +1,6 @@
 # Scenario field_row: the simulator runs config/scenarios/field_row.yaml (what it reproduces is described there and
 # in docs/simulator.md). The pipeline stages join this graph as they land; for now a second process
-# summarises every LiDAR sweep it receives over Fast DDS.
+# prints one line per LiDAR sweep about every stream it receives over Fast DDS.
 #   corn launch launch_yaml/scenarios/field_row.yaml [seed:=2] [free_running:=true]
 #   corn sim render field_row --frame 0
 arguments:
@@ -16,5 +16,5 @@ processes:
   - name: perception
     use_sim_time: true
     components:
-      - class: cornfusion::demo::ScanPrinter
+      - class: cornfusion::demo::SensorSummary
         name: summary

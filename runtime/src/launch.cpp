@@ -51,7 +51,7 @@ const std::vector<std::string> kIncludeKeys = {"file", "args"};
 const std::vector<std::string> kDdsKeys = {"enabled",          "domain_id", "discovery",     "initial_peers",
                                            "interfaces",       "discovery_server", "transport", "shm_segment_mb"};
 const std::vector<std::string> kProcessKeys = {"name",    "threads",         "use_sim_time", "diagnostics_period_s",
-                                               "respawn", "respawn_delay_s", "max_respawns", "components"};
+                                               "respawn", "respawn_delay_s", "max_respawns", "required", "components"};
 const std::vector<std::string> kComponentKeys = {"class", "name", "namespace",    "parameters", "parameter_files",
                                                  "remap", "qos",  "on_exception", "concurrency"};
 const std::vector<std::string> kQosKeys = {"profile", "depth", "reliability", "history", "durability", "deadline_s"};
@@ -445,6 +445,8 @@ class Loader {
         p.container.diagnostics_period_s = as_double(v, "diagnostics_period_s", 0.0);
       } else if (e.key == "respawn") {
         p.respawn = as_bool(v, "respawn");
+      } else if (e.key == "required") {
+        p.required = as_bool(v, "required");
       } else if (e.key == "respawn_delay_s") {
         p.respawn_delay_s = as_double(v, "respawn_delay_s", 0.0);
         if (!(p.respawn_delay_s > 0.0)) fail(v.at, "respawn_delay_s must be > 0, got " + v.text);

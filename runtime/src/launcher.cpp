@@ -261,6 +261,7 @@ struct Launcher::Impl {
     if (clean) {
       c.finished = true;
       note(who + "exited with code 0 (finished)");
+      if (c.spec.required) begin_stop("'" + c.spec.name + "' is required and has finished");
       return;
     }
     if (c.spec.respawn && c.respawns < c.spec.max_respawns) {

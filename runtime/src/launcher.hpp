@@ -18,6 +18,9 @@ struct ChildSpec {
   bool respawn = false;
   double respawn_delay_s = 1.0;   ///< first back-off; doubles per quick failure, at most 30 s
   int max_respawns = 10;          ///< respawns in all; the next failure is final
+  /// When it exits 0 on its own, the run is over: the others are stopped, and the result is a success
+  /// if they stop cleanly (e.g. a simulator at the end of its scenario).
+  bool required = false;
 };
 
 struct LauncherOptions {
@@ -53,6 +56,7 @@ class Launcher {
 
   /// Starts every child and supervises them until all have ended. Ends when
   /// - every child has exited on its own (0 if all exited 0, else 1);
+  /// - a `required` child exits 0: the others are stopped as by request_stop();
   /// - a child fails for good (non-zero exit or signal without respawn, or respawns used up):
   ///   the others are stopped, 1;
   /// - request_stop() or the duration: all are stopped (SIGTERM, then SIGKILL after

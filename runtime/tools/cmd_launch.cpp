@@ -116,6 +116,7 @@ int cmd_launch(Args& args) {
       child.respawn = p->respawn;
       child.respawn_delay_s = p->respawn_delay_s;
       child.max_respawns = p->max_respawns;
+      child.required = p->required;
       launcher.add(std::move(child));
     }
   }

@@ -353,6 +353,19 @@ TEST(LauncherClass, ChildExitingZeroIsNotRespawned) {
   EXPECT_EQ(occurrences(r.out(), "[once] done"), 1u);
 }
 
+TEST(LauncherClass, RequiredChildFinishingStopsTheOthersWithSuccess) {
+  LauncherRun r;
+  Launcher l(r.options);
+  ChildSpec source = sh("source", "echo done");
+  source.required = true;
+  l.add(source);
+  l.add(sh("consumer", "exec sleep 60"));
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(l.run(), 0);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 8s);  // 'consumer' was stopped, not waited for
+  EXPECT_TRUE(contains(r.err(), "'source' is required and has finished"));
+}
+
 TEST(LauncherClass, RequestStopEndsCleanly) {
   LauncherRun r;
   Launcher l(r.options);

@@ -47,6 +47,7 @@ struct LaunchProcess {
   bool respawn = false;
   double respawn_delay_s = 1.0;     ///< first back-off; doubles per quick failure, at most 30 s
   int max_respawns = 10;            ///< then the launcher gives up on it (and fails)
+  bool required = false;            ///< when it exits 0 on its own, the launcher stops the others (success)
 };
 
 struct LaunchDescription {
