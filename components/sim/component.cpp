@@ -26,7 +26,6 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstdint>
-#include <cstring>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -137,22 +136,6 @@ corn_msgs::msg::GroundTruthObject to_msg(const ObjectTruth& t, double alpha_m) {
   }
   h.alpha(alpha_m);
   return m;
-}
-
-/// The image of 32-bit ids / float depths as a ROS Image (common::from_mat covers the pipeline's encodings,
-/// not these ground-truth ones).
-sensor_msgs::msg::Image raw_image(const cv::Mat& m, const char* encoding, const std_msgs::msg::Header& header) {
-  sensor_msgs::msg::Image msg;
-  msg.header(header);
-  msg.height(static_cast<uint32_t>(m.rows));
-  msg.width(static_cast<uint32_t>(m.cols));
-  msg.encoding(encoding);
-  msg.is_bigendian(0);
-  const auto row_bytes = static_cast<uint32_t>(m.cols * static_cast<int>(m.elemSize()));
-  msg.step(row_bytes);
-  msg.data().resize(static_cast<std::size_t>(m.rows) * row_bytes);
-  for (int r = 0; r < m.rows; ++r) std::memcpy(msg.data().data() + static_cast<std::size_t>(r) * row_bytes, m.ptr(r), row_bytes);
-  return msg;
 }
 
 }  // namespace
@@ -356,8 +339,8 @@ class FieldSimulator : public runtime::Component {
     ci.distortion.assign(5, 0.0);
     info_pub_.publish(common::to_camera_info(ci, h));
     if (p_.publish_ground_truth) {
-      gt_instance_pub_.publish(raw_image(f.instance_id, "32SC1", h));
-      gt_depth_pub_.publish(raw_image(f.true_depth_m, "32FC1", h));
+      gt_instance_pub_.publish(common::from_mat(f.instance_id, "32SC1", h));
+      gt_depth_pub_.publish(common::from_mat(f.true_depth_m, "32FC1", h));
       corn_msgs::msg::GroundTruth gt;
       gt.header(make_header(start_ns_ + shot.t_ns, p_.world_frame));
       gt.robot_pose(to_pose(shot.T_world_base));

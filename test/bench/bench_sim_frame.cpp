@@ -74,16 +74,7 @@ void print_row(const char* what, const Stat& s, double baseline_median) {
 }
 
 cs::PinholeView view_of(const cs::RgbdCamera& cam, const Eigen::Isometry3d& T) {
-  cs::PinholeView v;
-  v.width = cam.intrinsics().width;
-  v.height = cam.intrinsics().height;
-  v.fx_px = cam.intrinsics().fx_px;
-  v.fy_px = cam.intrinsics().fy_px;
-  v.cx_px = cam.intrinsics().cx_px;
-  v.cy_px = cam.intrinsics().cy_px;
-  v.R_world_optical = T.linear();
-  v.origin_world = T.translation();
-  return v;
+  return cs::pinhole_view(cam.intrinsics(), T);
 }
 
 }  // namespace

@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 
 #include "corn_msgs/msg/GroundTruth.h"
+#include "cornfusion/common/point_cloud2.hpp"
 #include "cornfusion/common/time.hpp"
 #include "cornfusion/runtime/container.hpp"
 #include "cornfusion/runtime/loader.hpp"
@@ -258,20 +259,19 @@ TEST_F(SimComponentTest, PublishesEveryTopicWithConsistentStamps) {
     for (const auto& f : labels.fields()) label_names.push_back(f.name());
     EXPECT_EQ(label_names, (std::vector<std::string>{"instance_id", "object_class", "range_true"}));
     std::size_t plant_points = 0;
-    for (uint32_t i = 0; i < cloud.width(); ++i) {
-      float xyz[3];
-      std::memcpy(xyz, cloud.data().data() + i * cloud.point_step(), sizeof xyz);
-      uint32_t id = 0;
-      float range_true = 0.0f;
-      std::memcpy(&id, labels.data().data() + i * labels.point_step() + labels.fields()[0].offset(), 4);
-      const uint8_t cls = labels.data()[i * labels.point_step() + labels.fields()[1].offset()];
-      std::memcpy(&range_true, labels.data().data() + i * labels.point_step() + labels.fields()[2].offset(), 4);
-      EXPECT_NE(id, 0u);
-      EXPECT_LE(cls, 2u);
-      plant_points += cls != 0;
-      const Eigen::Vector3d p(double{xyz[0]}, double{xyz[1]}, double{xyz[2]});
-      const double r = p.norm();
-      EXPECT_NEAR(r, double{range_true}, range_true < 0.5f ? 0.125 : 0.05) << "sweep " << k << " point " << i;
+    const cornfusion::common::PointCloud2View points(cloud);
+    const cornfusion::common::PointCloud2View truth(labels);
+    const auto& f_id = truth.field("instance_id");
+    const auto& f_class = truth.field("object_class");
+    const auto& f_range = truth.field("range_true");
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const double cls = truth.value(f_class, i);
+      const double range_true = truth.value(f_range, i);
+      EXPECT_NE(truth.value(f_id, i), 0.0);
+      EXPECT_LE(cls, 2.0);
+      plant_points += cls != 0.0;
+      const double r = points.xyz(i).cast<double>().norm();
+      EXPECT_NEAR(r, range_true, range_true < 0.5 ? 0.125 : 0.05) << "sweep " << k << " point " << i;
     }
     EXPECT_GT(plant_points, 0u);
   }

@@ -52,16 +52,7 @@ CameraParams quiet(CameraVisibility visibility, ShadowMethod shadows) {
 }
 
 PinholeView view_of(const RgbdCamera& cam, const Eigen::Isometry3d& T_world_optical) {
-  PinholeView v;
-  v.width = cam.intrinsics().width;
-  v.height = cam.intrinsics().height;
-  v.fx_px = cam.intrinsics().fx_px;
-  v.fy_px = cam.intrinsics().fy_px;
-  v.cx_px = cam.intrinsics().cx_px;
-  v.cy_px = cam.intrinsics().cy_px;
-  v.R_world_optical = T_world_optical.linear();
-  v.origin_world = T_world_optical.translation();
-  return v;
+  return pinhole_view(cam.intrinsics(), T_world_optical);
 }
 
 /// Pixel rays of a view, row-major, as RgbdCamera makes them.
@@ -180,17 +171,7 @@ TriangleMesh mesh_of(const std::vector<Eigen::Vector3f>& v, const std::vector<st
 }
 
 PinholeView small_view(const Eigen::Isometry3d& T_world_optical, int width = 160, int height = 120) {
-  const PinholeIntrinsics k = pinhole_from_fov(width, height, 69.4, 42.5);
-  PinholeView v;
-  v.width = k.width;
-  v.height = k.height;
-  v.fx_px = k.fx_px;
-  v.fy_px = k.fy_px;
-  v.cx_px = k.cx_px;
-  v.cy_px = k.cy_px;
-  v.R_world_optical = T_world_optical.linear();
-  v.origin_world = T_world_optical.translation();
-  return v;
+  return pinhole_view(pinhole_from_fov(width, height, 69.4, 42.5), T_world_optical);
 }
 
 TEST(SimRaster, TrianglesCrossingOrBehindTheCameraMatchRays) {

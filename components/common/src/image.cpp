@@ -12,8 +12,9 @@ int cv_type_of_encoding(const std::string& encoding) {
   if (encoding == "mono8") return CV_8UC1;
   if (encoding == "16UC1") return CV_16UC1;
   if (encoding == "32FC1") return CV_32FC1;
+  if (encoding == "32SC1") return CV_32SC1;
   throw MessageError(MessageErrorCode::kUnsupportedEncoding,
-                     "Image encoding '" + encoding + "' is not supported (rgb8, bgr8, mono8, 16UC1, 32FC1)");
+                     "Image encoding '" + encoding + "' is not supported (rgb8, bgr8, mono8, 16UC1, 32FC1, 32SC1)");
 }
 
 cv::Mat to_mat(const sensor_msgs::msg::Image& msg) {

@@ -293,15 +293,7 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
   const bool use_map = raster_scene != nullptr && params_.shadow_method == ShadowMethod::kShadowMap;
   bool raster = false;
   if (raster_scene != nullptr && params_.visibility == CameraVisibility::kRaster) {
-    PinholeView view;
-    view.width = W;
-    view.height = H;
-    view.fx_px = intrinsics_.fx_px;
-    view.fy_px = intrinsics_.fy_px;
-    view.cx_px = intrinsics_.cx_px;
-    view.cy_px = intrinsics_.cy_px;
-    view.R_world_optical = T_world_camera_optical.linear();
-    view.origin_world = T_world_camera_optical.translation();
+    const PinholeView view = pinhole_view(intrinsics_, T_world_camera_optical);
     buf.keys.resize(n);
     raster = raster_scene->rasterize(view, max_range, buf.keys.data());
   }

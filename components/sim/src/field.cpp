@@ -10,6 +10,8 @@
 
 #include <Eigen/Geometry>
 
+#include "sensor_detail.hpp"
+
 namespace cornfusion::sim {
 namespace {
 
@@ -19,12 +21,7 @@ constexpr double kDegToRad = kPi / 180.0;
 // ---- randomness ------------------------------------------------------------------------------------
 // mt19937_64 is fully specified by the standard; the uniform and normal draws below are our own, so the
 // field does not depend on a standard library's distribution implementation.
-uint64_t splitmix64(uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
+using detail::splitmix64;
 
 class Rng {
  public:

@@ -60,6 +60,18 @@ struct Geometry {
   Eigen::AlignedBox3f box;    // of the mesh's vertices (empty for an empty mesh)
 
   void set(const TriangleMesh& m, bool smooth_normals);
+  /// The labels of triangle `prim` into `hit`.
+  void label(uint32_t prim, RayHit& hit) const {
+    if (single_instance) {
+      hit.instance_id = instance_id;
+      hit.object_class = object_class;
+      hit.plant_id = plant_id;
+    } else {
+      hit.instance_id = mesh.instance_ids[prim];
+      hit.object_class = mesh.object_classes[prim];
+      hit.plant_id = mesh.plant_ids[prim];
+    }
+  }
 };
 
 void Geometry::set(const TriangleMesh& m, bool smooth_normals) {
@@ -230,18 +242,9 @@ struct EmbreeScene::Impl {
       return;
     }
     const Geometry& g = geometries[geom_id];
-    const TriangleMesh& m = g.mesh;
     hit.hit = true;
     hit.distance_m = tfar;
-    if (g.single_instance) {
-      hit.instance_id = g.instance_id;
-      hit.object_class = g.object_class;
-      hit.plant_id = g.plant_id;
-    } else {
-      hit.instance_id = m.instance_ids[prim_id];
-      hit.object_class = m.object_classes[prim_id];
-      hit.plant_id = m.plant_ids[prim_id];
-    }
+    g.label(prim_id, hit);
     Eigen::Vector3f ng(ng_x, ng_y, ng_z);
     const float len = ng.norm();
     ng = len > 0.0f ? Eigen::Vector3f(ng / len) : Eigen::Vector3f(-dir);
@@ -576,15 +579,7 @@ void EmbreeScene::resolve(const Eigen::Vector3f* origins_world, const Eigen::Vec
     const Geometry& g = s.geometries[kt.geom];
     hit.hit = true;
     hit.distance_m = t;
-    if (g.single_instance) {
-      hit.instance_id = g.instance_id;
-      hit.object_class = g.object_class;
-      hit.plant_id = g.plant_id;
-    } else {
-      hit.instance_id = g.mesh.instance_ids[kt.prim];
-      hit.object_class = g.mesh.object_classes[kt.prim];
-      hit.plant_id = g.mesh.plant_ids[kt.prim];
-    }
+    g.label(kt.prim, hit);
     // The geometric normal facing the ray (det = -d . (e1 x e2)), and the smooth one as finish() makes it.
     Eigen::Vector3f ng = kt.e1.cross(kt.e2);
     if (det < 0.0f) ng = -ng;

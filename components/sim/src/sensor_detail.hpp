@@ -1,4 +1,4 @@
-// Internal helpers of the sensor models: parameter checks and portable random variates.
+// Internal helpers of the simulator's libraries: parameter checks and portable random variates.
 // Not installed; not part of the public API.
 #pragma once
 
@@ -124,6 +124,14 @@ const float* normal_quantile_table();
 template <class Engine>
 float table_normal(Engine& rng) {
   return normal_quantile_table()[rng() >> 52];
+}
+
+/// splitmix64 (Steele, Lea, Flood 2014): a 64-bit mix, for well-spread seeds of independent streams.
+inline uint64_t splitmix64(uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
 }
 
 /// A 32-bit integer hash (for deterministic textures, no RNG state).

@@ -9,20 +9,16 @@
 
 #include "cornfusion/sim/mesh.hpp"
 #include "cornfusion/sim/scene.hpp"
+#include "sensor_detail.hpp"
 
 namespace cornfusion::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using detail::kPi;
 constexpr double kDegToRad = kPi / 180.0;
 
-/// splitmix64: independent, well-mixed seeds for the run's random streams from one seed.
-uint64_t derive_seed(uint64_t seed, uint64_t stream) {
-  uint64_t z = seed + 0x9E3779B97F4A7C15ull * (stream + 1);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
+/// Independent, well-mixed seeds for the run's random streams from one seed.
+uint64_t derive_seed(uint64_t seed, uint64_t stream) { return detail::splitmix64(seed + 0x9E3779B97F4A7C15ull * stream); }
 
 // Streams of derive_seed(seed, .): 0 field, 1 wobble, 2 camera (then per frame), 3 LiDAR (then per sweep),
 // 4 IMU, 5 light.

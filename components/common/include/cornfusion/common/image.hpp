@@ -11,7 +11,8 @@
 namespace cornfusion::common {
 
 /// The OpenCV type (CV_8UC3, ...) of a supported encoding: "rgb8", "bgr8" (CV_8UC3), "mono8"
-/// (CV_8UC1), "16UC1" (CV_16UC1, depth in millimetres), "32FC1" (CV_32FC1).
+/// (CV_8UC1), "16UC1" (CV_16UC1, depth in millimetres), "32FC1" (CV_32FC1), "32SC1" (CV_32SC1, e.g. the
+/// simulator's instance ids).
 /// @throws MessageError kUnsupportedEncoding for any other encoding (the message lists the supported).
 int cv_type_of_encoding(const std::string& encoding);
 

@@ -47,6 +47,20 @@ struct PinholeIntrinsics {
   double cy_px = 0.0;
 };
 
+/// The view of a camera with intrinsics `k` at pose T_world_optical, for RasterCaster::rasterize().
+inline PinholeView pinhole_view(const PinholeIntrinsics& k, const Eigen::Isometry3d& T_world_optical) {
+  PinholeView v;
+  v.width = k.width;
+  v.height = k.height;
+  v.fx_px = k.fx_px;
+  v.fy_px = k.fy_px;
+  v.cx_px = k.cx_px;
+  v.cy_px = k.cy_px;
+  v.R_world_optical = T_world_optical.linear();
+  v.origin_world = T_world_optical.translation();
+  return v;
+}
+
 /// Intrinsics whose image edges span the given full fields of view (fx = width / 2 / tan(hfov / 2),
 /// fy likewise from vfov), principal point centred. Note: with independent FOVs fx != fy unless
 /// width / height == tan(hfov/2) / tan(vfov/2) (69.4 x 42.5 deg at 640 x 480 gives fx/fy ~ 0.75).
