@@ -7,7 +7,8 @@
 //                                                                lidar_rate_hz, at the sweep's end
 //   /imu/data (sensor_msgs/Imu)                                  imu_rate_hz
 //   /tf_static (latched)                                         base_link -> lidar / camera optical / imu
-//   /ground_truth/instance_image (32SC1, aligned to colour and depth), /ground_truth/depth (32FC1, noise-free
+//   /ground_truth/instance_image (32SC1, aligned to colour and depth), /ground_truth/class_image (mono8:
+//   0 soil / nothing, 1 leaf, 2 stalk = corn_msgs ObjectClass), /ground_truth/depth (32FC1, noise-free
 //   optical-axis depth [m], 0 = nothing), /ground_truth/frame (corn_msgs/GroundTruth: true pose, scenario
 //   site / step, per-object truth)                               with every camera frame
 //   /ground_truth/lidar_labels (PointCloud2: instance_id uint32, object_class uint8, range_true float32, one
@@ -162,6 +163,7 @@ class FieldSimulator : public runtime::Component {
     if (p_.publish_ground_truth) {
       if (sim_->camera()) {
         gt_instance_pub_ = publisher<sensor_msgs::msg::Image>("/ground_truth/instance_image", sensor);
+        gt_class_pub_ = publisher<sensor_msgs::msg::Image>("/ground_truth/class_image", sensor);
         gt_depth_pub_ = publisher<sensor_msgs::msg::Image>("/ground_truth/depth", sensor);
         gt_frame_pub_ = publisher<corn_msgs::msg::GroundTruth>("/ground_truth/frame", runtime::Qos::reliable());
       }
@@ -340,6 +342,7 @@ class FieldSimulator : public runtime::Component {
     info_pub_.publish(common::to_camera_info(ci, h));
     if (p_.publish_ground_truth) {
       gt_instance_pub_.publish(common::from_mat(f.instance_id, "32SC1", h));
+      gt_class_pub_.publish(common::from_mat(f.object_class, "mono8", h));
       gt_depth_pub_.publish(common::from_mat(f.true_depth_m, "32FC1", h));
       corn_msgs::msg::GroundTruth gt;
       gt.header(make_header(start_ns_ + shot.t_ns, p_.world_frame));
@@ -368,7 +371,7 @@ class FieldSimulator : public runtime::Component {
 
   runtime::Publisher<rosgraph_msgs::msg::Clock> clock_pub_;
   runtime::Publisher<tf2_msgs::msg::TFMessage> tf_static_pub_;
-  runtime::Publisher<sensor_msgs::msg::Image> color_pub_, depth_pub_, gt_instance_pub_, gt_depth_pub_;
+  runtime::Publisher<sensor_msgs::msg::Image> color_pub_, depth_pub_, gt_instance_pub_, gt_depth_pub_, gt_class_pub_;
   runtime::Publisher<sensor_msgs::msg::CameraInfo> info_pub_;
   runtime::Publisher<sensor_msgs::msg::PointCloud2> lidar_pub_, gt_lidar_pub_;
   runtime::Publisher<sensor_msgs::msg::Imu> imu_pub_;

@@ -44,7 +44,7 @@ using Msgs = std::vector<std::shared_ptr<const T>>;
 struct Recorded {
   std::mutex mutex;
   Msgs<rosgraph_msgs::msg::Clock> clock;
-  Msgs<sensor_msgs::msg::Image> color, depth, instance, true_depth;
+  Msgs<sensor_msgs::msg::Image> color, depth, instance, object_class, true_depth;
   Msgs<sensor_msgs::msg::CameraInfo> info;
   Msgs<sensor_msgs::msg::PointCloud2> lidar, lidar_labels;
   Msgs<sensor_msgs::msg::Imu> imu;
@@ -76,6 +76,7 @@ class Sink : public cornfusion::runtime::Component {
     subscribe_into("/lidar/points", stream, rec_->lidar);
     subscribe_into("/imu/data", stream, rec_->imu);
     subscribe_into("/ground_truth/instance_image", stream, rec_->instance);
+    subscribe_into("/ground_truth/class_image", stream, rec_->object_class);
     subscribe_into("/ground_truth/depth", stream, rec_->true_depth);
     subscribe_into("/ground_truth/lidar_labels", stream, rec_->lidar_labels);
     subscribe_into("/ground_truth/frame", reliable, rec_->pose);
@@ -148,6 +149,7 @@ class SimComponentTest : public ::testing::Test {
     EXPECT_TRUE(Container::wait_for(
         [&] { return rec->size(rec->color) == kFrames && rec->size(rec->lidar) == kSweeps && rec->size(rec->imu) == kImu &&
                      rec->size(rec->pose) == kFrames && rec->size(rec->instance) == kFrames &&
+                     rec->size(rec->object_class) == kFrames &&
                      rec->size(rec->true_depth) == kFrames && rec->size(rec->lidar_labels) == kSweeps; },
         std::chrono::seconds(20)));
     c.shutdown(true);
@@ -201,6 +203,35 @@ TEST_F(SimComponentTest, PublishesEveryTopicWithConsistentStamps) {
     EXPECT_EQ(rec->info[k]->width(), 160u);
     EXPECT_EQ(rec->info[k]->height(), 120u);
     EXPECT_GT(rec->info[k]->k()[0], 0.0);
+  }
+  // The class image: mono8, same stamp; every pixel's class is its instance's class (a leaf or stalk
+  // where the instance id is one of the truth's objects, soil/nothing = 0 elsewhere or on soil ids).
+  ASSERT_EQ(rec->object_class.size(), kFrames);
+  for (std::size_t k = 0; k < kFrames; ++k) {
+    const auto& cls = *rec->object_class[k];
+    EXPECT_EQ(stamp_ns(cls.header()), grid_ns(k, 30.0)) << k;
+    EXPECT_EQ(cls.encoding(), "mono8");
+    ASSERT_EQ(cls.data().size(), 160u * 120u);
+    const auto& ids = rec->instance[k]->data();
+    std::map<int32_t, uint8_t> class_of_id;
+    std::size_t inconsistent = 0, leaf = 0;
+    for (std::size_t i = 0; i < cls.data().size(); ++i) {
+      int32_t id = 0;
+      std::memcpy(&id, ids.data() + 4 * i, 4);
+      const uint8_t c = cls.data()[i];
+      EXPECT_LE(c, 2u);
+      leaf += c == 1;
+      const auto [it, fresh] = class_of_id.emplace(id, c);
+      inconsistent += !fresh && it->second != c;
+    }
+    EXPECT_EQ(inconsistent, 0u) << "frame " << k << ": one instance id with two classes";
+    EXPECT_GT(leaf, 0u) << k;
+    EXPECT_EQ(class_of_id[0], 0u) << "id 0 (nothing) must be class 0";
+    if (k % 3 == 0) {
+      for (const auto& o : rec->pose[k]->objects()) {
+        EXPECT_EQ(class_of_id[static_cast<int32_t>(o.instance_id())], o.object_class()) << "frame " << k;
+      }
+    }
   }
   // Per-object truth with every 3rd frame (truth_every_n_frames = 3, someone subscribes): the leaves and stalks
   // of the instance image, with their pixel counts.
