@@ -1,0 +1,221 @@
+// The Evaluator component: compares a graph's outputs with the simulator's ground truth, frame by frame,
+// and writes the report files (report.hpp) into out_dir while it runs and when it is destroyed.
+//
+// Inputs (all stamped with the camera frame they describe; paired by exact stamp):
+//   /ground_truth/instance_image (32SC1), /ground_truth/class_image (mono8), /ground_truth/frame (GroundTruth:
+//   site and step for grouping), and every topic of instance_topics (corn_msgs/InstanceArray).
+// A frame whose inputs are not all there while max_pending_frames newer frames are waiting is counted in
+// frames_incomplete and dropped (never evaluated on partial inputs); so are those still waiting at the end.
+// Outputs: out_dir/icp_frames.csv (one row per frame, series and counted truth leaf), out_dir/summary.json,
+// out_dir/report.md.
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "corn_msgs/msg/GroundTruth.h"
+#include "corn_msgs/msg/InstanceArray.h"
+#include "cornfusion/common/image.hpp"
+#include "cornfusion/common/instances.hpp"
+#include "cornfusion/common/message_error.hpp"
+#include "cornfusion/common/time.hpp"
+#include "cornfusion/evaluation/icp.hpp"
+#include "cornfusion/evaluation/report.hpp"
+#include "cornfusion/runtime/registry.hpp"
+#include "sensor_msgs/msg/Image.h"
+
+namespace cornfusion::evaluation {
+
+struct EvaluatorParams {
+  std::string scenario;                                        ///< name in the report
+  std::string out_dir = "eval";                                ///< folder of the report files
+  std::vector<std::string> instance_topics{"/segmentation/instances"};
+  std::vector<std::string> instance_labels{"raw"};             ///< one per topic: the series' name in summary keys
+  std::string group_by = "auto";                               ///< ICP groups: GroundTruth step, site, or none
+  int icp_min_visible_px = IcpParams{}.min_visible_px;
+  double icp_min_coverage = IcpParams{}.min_coverage;
+  double icp_min_iou = IcpParams{}.min_iou;
+  int max_pending_frames = 30;
+  int write_every_n_frames = 10;
+
+  static void describe(runtime::ParamBinder<EvaluatorParams>& p) {
+    p.field("scenario", &EvaluatorParams::scenario, "scenario name printed in the report");
+    p.field("out_dir", &EvaluatorParams::out_dir, "folder the report files are written to (created)");
+    p.field("instance_topics", &EvaluatorParams::instance_topics, "InstanceArray topics to score (leaf ICP)");
+    p.field("instance_labels", &EvaluatorParams::instance_labels,
+            "one label per instance topic (summary keys icp_<label>_pct)");
+    p.field("group_by", &EvaluatorParams::group_by,
+            "ICP groups: GroundTruth step (curl pose, turntable step), site, none; auto = step if set, else site")
+        .choices({"auto", "step", "site", "none"});
+    p.field("icp_min_visible_px", &EvaluatorParams::icp_min_visible_px,
+            "truth leaves with fewer visible pixels are not counted").range(1, 1000000);
+    p.field("icp_min_coverage", &EvaluatorParams::icp_min_coverage,
+            "share of a truth leaf's pixels one instance must hold").greater_than(0.0).max(1.0);
+    p.field("icp_min_iou", &EvaluatorParams::icp_min_iou, "IoU that instance must have with the leaf")
+        .greater_than(0.0).max(1.0);
+    p.field("max_pending_frames", &EvaluatorParams::max_pending_frames,
+            "frames waiting for inputs before the oldest is dropped as incomplete").range(1, 10000);
+    p.field("write_every_n_frames", &EvaluatorParams::write_every_n_frames,
+            "rewrite summary.json and report.md every this many evaluated frames").range(1, 1000000);
+    p.check("instance_labels", [](const EvaluatorParams& v) {
+      return v.instance_labels.size() == v.instance_topics.size()
+                 ? std::string()
+                 : "needs one label per instance topic (" + std::to_string(v.instance_topics.size()) + ")";
+    });
+  }
+};
+
+class Evaluator : public runtime::Component {
+ public:
+  using Params = EvaluatorParams;
+  explicit Evaluator(const runtime::ComponentContext& ctx) : Component(ctx), p_(params<Params>()) {
+    icp_params_.min_visible_px = p_.icp_min_visible_px;
+    icp_params_.min_coverage = p_.icp_min_coverage;
+    icp_params_.min_iou = p_.icp_min_iou;
+    validate(icp_params_);
+    result_.scenario = p_.scenario;
+    result_.group_name = p_.group_by == "none" ? "" : p_.group_by == "site" ? "site" : "step";
+    for (std::size_t k = 0; k < p_.instance_topics.size(); ++k) {
+      result_.icp.push_back(IcpSeries{p_.instance_labels[k], p_.instance_topics[k], {}});
+    }
+    csv_path_ = p_.out_dir + "/icp_frames.csv";
+    write_text_file(csv_path_, "stamp_ns,site,step,series,truth_id,visible_px,coverage,iou,fragments,complete\n");
+    csv_.open(csv_path_, std::ios::app);
+
+    runtime::Qos q = runtime::Qos::sensor_data();
+    q.depth = 100;
+    subscribe<sensor_msgs::msg::Image>("/ground_truth/instance_image", q, [this](std::shared_ptr<const sensor_msgs::msg::Image> m) {
+      pending(m->header().stamp()).ids = m;
+      try_evaluate();
+    });
+    subscribe<sensor_msgs::msg::Image>("/ground_truth/class_image", q, [this](std::shared_ptr<const sensor_msgs::msg::Image> m) {
+      pending(m->header().stamp()).cls = m;
+      try_evaluate();
+    });
+    runtime::Qos r = runtime::Qos::reliable();
+    r.depth = 100;
+    subscribe<corn_msgs::msg::GroundTruth>("/ground_truth/frame", r, [this](std::shared_ptr<const corn_msgs::msg::GroundTruth> m) {
+      pending(m->header().stamp()).truth = m;
+      try_evaluate();
+    });
+    for (std::size_t k = 0; k < p_.instance_topics.size(); ++k) {
+      subscribe<corn_msgs::msg::InstanceArray>(p_.instance_topics[k], r,
+                                               [this, k](std::shared_ptr<const corn_msgs::msg::InstanceArray> m) {
+                                                 Pending& f = pending(m->header().stamp());
+                                                 f.instances[k] = m;
+                                                 try_evaluate();
+                                               });
+    }
+  }
+
+  ~Evaluator() override {
+    // Frames still waiting for an input at the end were not scored either.
+    result_.frames_incomplete += pending_.size();
+    try {
+      write_reports();
+    } catch (const std::exception& e) {
+      logger().error(std::string("could not write the report: ") + e.what());
+    }
+  }
+
+ private:
+  struct Pending {
+    std::shared_ptr<const sensor_msgs::msg::Image> ids, cls;
+    std::shared_ptr<const corn_msgs::msg::GroundTruth> truth;
+    std::vector<std::shared_ptr<const corn_msgs::msg::InstanceArray>> instances;
+    bool complete() const {
+      if (!ids || !cls || !truth) return false;
+      for (const auto& i : instances) {
+        if (!i) return false;
+      }
+      return true;
+    }
+  };
+
+  Pending& pending(const builtin_interfaces::msg::Time& stamp) {
+    const int64_t t = common::to_nanoseconds(stamp);
+    auto [it, fresh] = pending_.try_emplace(t);
+    if (fresh) it->second.instances.resize(p_.instance_topics.size());
+    return it->second;
+  }
+
+  void try_evaluate() {
+    for (auto it = pending_.begin(); it != pending_.end();) {
+      if (!it->second.complete()) {
+        ++it;
+        continue;
+      }
+      evaluate(it->first, it->second);
+      it = pending_.erase(it);
+    }
+    while (pending_.size() > static_cast<std::size_t>(p_.max_pending_frames)) {
+      pending_.erase(pending_.begin());
+      ++result_.frames_incomplete;
+      count("frames_incomplete");
+    }
+  }
+
+  void evaluate(int64_t stamp_ns, const Pending& f) {
+    cv::Mat ids, cls;
+    try {
+      ids = common::to_mat(*f.ids);
+      cls = common::to_mat(*f.cls);
+      if (ids.type() != CV_32SC1 || cls.type() != CV_8UC1 || ids.size() != cls.size()) {
+        throw common::MessageError(common::MessageErrorCode::kUnsupportedEncoding,
+                                   "truth images must be 32SC1 ids and mono8 classes of one size");
+      }
+    } catch (const common::MessageError& e) {
+      count(std::string("malformed_truth_") + common::to_string(e.code()));
+      logger().warn(std::string("frame not evaluated, bad truth image: ") + e.what());
+      return;
+    }
+    const int site = static_cast<int>(f.truth->site()), step = static_cast<int>(f.truth->step());
+    const int group = p_.group_by == "none" ? 0 : p_.group_by == "site" ? site : p_.group_by == "step" ? step
+                                                                                                 : (step != 0 ? step : site);
+    if (p_.group_by == "auto" && result_.frames_evaluated == 0) result_.group_name = step != 0 ? "step" : "site";
+    for (std::size_t k = 0; k < f.instances.size(); ++k) {
+      std::vector<LeafRecognition> leaves;
+      try {
+        leaves = recognise_leaves(ids, cls, common::from_msg(*f.instances[k]), icp_params_);
+      } catch (const common::MessageError& e) {
+        count(std::string("malformed_instances_") + common::to_string(e.code()));
+        logger().warn("frame not scored for " + p_.instance_topics[k] + ": " + e.what());
+        continue;
+      } catch (const std::invalid_argument& e) {
+        count("mismatched_instances");
+        logger().warn("frame not scored for " + p_.instance_topics[k] + ": " + e.what());
+        continue;
+      }
+      result_.icp[k].tally.add(leaves, group);
+      for (const LeafRecognition& l : leaves) {
+        csv_ << stamp_ns << ',' << site << ',' << step << ',' << result_.icp[k].label << ',' << l.truth_id << ','
+             << l.visible_px << ',' << l.best_coverage << ',' << l.best_iou << ',' << l.fragments << ','
+             << (l.complete ? 1 : 0) << '\n';
+      }
+    }
+    csv_.flush();
+    ++result_.frames_evaluated;
+    count("frames_evaluated");
+    if (result_.frames_evaluated % static_cast<std::size_t>(p_.write_every_n_frames) == 0) write_reports();
+  }
+
+  void write_reports() {
+    write_text_file(p_.out_dir + "/summary.json", summary_json(result_));
+    write_text_file(p_.out_dir + "/report.md", report_markdown(result_));
+  }
+
+  Params p_;
+  IcpParams icp_params_;
+  EvaluationResult result_;
+  std::map<int64_t, Pending> pending_;
+  std::string csv_path_;
+  std::ofstream csv_;
+};
+
+}  // namespace cornfusion::evaluation
+
+CORNFUSION_REGISTER_COMPONENT(cornfusion::evaluation::Evaluator)

@@ -1,0 +1,188 @@
+// corn-eval (run as `corn eval ...`): runs a scenario's evaluation graph and writes its report.
+//   corn eval SCENARIO [--frames N] [--out DIR] [--threads N] [--set name:=value ...] [name:=value ...]
+// SCENARIO is a name of launch_yaml/eval/ (found from the working directory upwards) or a launch file. The
+// launch file is the same YAML `corn launch` runs (simulator + the stages + the Evaluator component, named
+// `evaluator`); here all its processes run in this one process (in-process transport, no DDS), in
+// free-running sim time, with out_dir:=DIR and free_running:=true passed as launch arguments. The report
+// (DIR/report.md, summary.json, per-frame CSV) is written by the Evaluator; report.md is printed at the end.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <unistd.h>
+
+#include "cli.hpp"
+#include "cornfusion/runtime/container.hpp"
+#include "cornfusion/runtime/launch.hpp"
+#include "cornfusion/runtime/loader.hpp"
+#include "cornfusion/runtime/registry.hpp"
+
+namespace fs = std::filesystem;
+using namespace cornfusion;
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: corn eval SCENARIO [--frames N] [--out DIR] [--threads N] [--set name:=value ...] [name:=value ...]\n"
+    "  Runs launch_yaml/eval/SCENARIO.yaml (or a launch file) in this process, in free-running sim time, and\n"
+    "  writes DIR/report.md, DIR/summary.json and per-frame CSVs (DIR default: eval/SCENARIO).\n"
+    "  --frames N   stop after N evaluated camera frames (default: the scenario's end)\n"
+    "  --threads N  executor threads (default 2)\n"
+    "  --set / name:=value  launch arguments of the file (seed:=2, segmenter:=yolov8_onnx, ...)\n";
+
+std::string eval_file(const std::string& scenario) {
+  if (scenario.find('/') != std::string::npos || fs::path(scenario).extension() == ".yaml") return scenario;
+  for (fs::path dir = fs::current_path();; dir = dir.parent_path()) {
+    const fs::path f = dir / "launch_yaml" / "eval" / (scenario + ".yaml");
+    if (fs::is_regular_file(f)) return fs::relative(f).string();
+    if (dir == dir.root_path()) break;
+  }
+  throw tools::UsageError("no evaluation '" + scenario + "': no launch_yaml/eval/" + scenario +
+                          ".yaml here or in a directory above");
+}
+
+uint64_t counter(const runtime::Component* c, const std::string& name) {
+  if (c == nullptr) return 0;
+  const auto m = c->counters();
+  const auto it = m.find(name);
+  return it == m.end() ? 0 : it->second;
+}
+
+std::string clock_text(double s) {
+  const auto t = static_cast<long>(s + 0.5);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%ld:%02ld", t / 60, t % 60);
+  return buf;
+}
+
+int run(tools::Args& args) {
+  std::string scenario, out;
+  int64_t frames = 0, threads = 2;
+  std::vector<std::string> overrides;
+  while (!args.done()) {
+    const std::string w = args.next();
+    if (w == "--frames") {
+      frames = args.integer(w, 1, 100000000);
+    } else if (w == "--out") {
+      out = args.value(w);
+    } else if (w == "--threads") {
+      threads = args.integer(w, 1, 64);
+    } else if (w == "--set") {
+      const std::string o = args.value(w);
+      if (!tools::is_override(o)) throw tools::UsageError("--set takes name:=value, not '" + o + "'");
+      overrides.push_back(o);
+    } else if (tools::is_override(w)) {
+      overrides.push_back(w);
+    } else if (tools::is_option(w)) {
+      throw tools::UsageError("unknown option " + w);
+    } else if (scenario.empty()) {
+      scenario = w;
+    } else {
+      throw tools::UsageError("a second scenario '" + w + "'");
+    }
+  }
+  if (scenario.empty()) throw tools::UsageError("no scenario");
+  const std::string file = eval_file(scenario);
+  if (out.empty()) out = "eval/" + fs::path(file).stem().string();
+  overrides.insert(overrides.begin(), {"free_running:=true", "out_dir:=" + out});
+
+  const runtime::LoadReport loaded = runtime::load_component_libraries(runtime::component_search_path());
+  for (const std::string& e : loaded.errors) std::cerr << "corn eval: warning: " << e << "\n";
+  runtime::LaunchDescription launch;
+  try {
+    launch = runtime::load_launch_file(file, overrides, runtime::ComponentRegistry::instance());
+  } catch (const runtime::LaunchError& e) {
+    std::cerr << e.what() << "\n";
+    return tools::kExitUsage;
+  }
+
+  runtime::ContainerOptions co;
+  co.process_name = "eval";
+  co.dds.enabled = false;
+  co.use_sim_time = true;
+  co.threads = static_cast<std::size_t>(threads);
+  co.diagnostics_period_s = 0.0;
+  runtime::Container container(co);
+  const runtime::Component* evaluator = nullptr;
+  const runtime::Component* simulator = nullptr;
+  for (const runtime::LaunchProcess& p : launch.processes) {
+    for (const runtime::LaunchComponent& lc : p.components) {
+      runtime::Component& c = container.add(lc.class_name, lc.options);
+      if (c.name().size() >= 9 && c.name().compare(c.name().size() - 9, 9, "evaluator") == 0) evaluator = &c;
+      if (c.name().size() >= 9 && c.name().compare(c.name().size() - 9, 9, "simulator") == 0) simulator = &c;
+    }
+  }
+  if (evaluator == nullptr) {
+    std::cerr << "corn eval: " << file << " has no component named 'evaluator'\n";
+    return tools::kExitUsage;
+  }
+  std::cerr << "corn eval: " << file << " -> " << out << "/\n";
+  const auto t0 = std::chrono::steady_clock::now();
+  std::atomic<bool> done{false};
+  std::thread spinner([&] {
+    container.spin();
+    done = true;
+  });
+  const bool tty = isatty(fileno(stderr)) != 0;
+  auto progress = [&](bool last) {
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const uint64_t n = counter(evaluator, "frames_evaluated");
+    const double sim_s = static_cast<double>(container.clock().now()) * 1e-9;
+    const double end_s = static_cast<double>(counter(simulator, "scenario_end_ms")) * 1e-3;
+    const double frac = frames > 0 ? static_cast<double>(n) / static_cast<double>(frames)
+                                   : end_s > 0.0 ? sim_s / end_s : 0.0;
+    std::ostringstream line;
+    const int width = 30;
+    const int filled = std::clamp(static_cast<int>(frac * width + 0.5), 0, width);
+    line << "[" << std::string(static_cast<std::size_t>(filled), '#') << std::string(static_cast<std::size_t>(width - filled), ' ')
+         << "] " << n << " frames, sim " << clock_text(sim_s);
+    if (end_s > 0.0) line << " / " << clock_text(end_s);
+    line << ", wall " << clock_text(wall);
+    if (frac > 0.01 && frac < 1.0) line << ", ETA " << clock_text(wall * (1.0 - frac) / frac);
+    if (tty) {
+      std::cerr << "\r" << line.str() << "   " << (last ? "\n" : "") << std::flush;
+    } else if (last) {
+      std::cerr << line.str() << "\n";
+    }
+  };
+  int ticks = 0;
+  while (!done) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    if (frames > 0 && counter(evaluator, "frames_evaluated") >= static_cast<uint64_t>(frames)) container.request_shutdown();
+    if (++ticks % 5 == 0) progress(false);
+  }
+  spinner.join();
+  progress(true);
+  const int code = container.exit_code();
+  std::ifstream report(out + "/report.md");
+  if (report) std::cout << report.rdbuf();
+  return code == 0 ? tools::kExitOk : tools::kExitFailure;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::vector<std::string> words(argv + 1, argv + argc);
+  if (words.empty() || words[0] == "--help" || words[0] == "-h" || words[0] == "help") {
+    (words.empty() ? std::cerr : std::cout) << kUsage;
+    return words.empty() ? tools::kExitUsage : tools::kExitOk;
+  }
+  try {
+    tools::Args args(words);
+    return run(args);
+  } catch (const tools::UsageError& e) {
+    std::cerr << "corn eval: " << e.what() << "\n" << kUsage;
+    return tools::kExitUsage;
+  } catch (const std::exception& e) {
+    std::cerr << "corn eval: " << e.what() << "\n";
+    return tools::kExitFailure;
+  }
+}

@@ -1,0 +1,12 @@
+# Evaluation tests (components/evaluation).
+
+# ---- metrics (cornfusion_evaluation) ---------------------------------------------------------------
+cornfusion_gtest(test_evaluation_icp SOURCES test_icp.cpp DEPS cornfusion_evaluation)
+# ---- end metrics ---------------------------------------------------------------------------------------
+
+# ---- the Evaluator component (cornfusion_evaluation_components) --------------------------------
+find_package(nlohmann_json REQUIRED)
+cornfusion_gtest(test_evaluator_component SOURCES test_evaluator_component.cpp
+  DEPS cornfusion_runtime cornfusion_common cornfusion_msgs nlohmann_json::nlohmann_json opencv_core)
+add_dependencies(test_evaluator_component cornfusion_evaluation_components)
+# ---- end Evaluator component --------------------------------------------------------------------
