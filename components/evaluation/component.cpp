@@ -6,6 +6,8 @@
 //   site and step for grouping), and every topic of instance_topics (corn_msgs/InstanceArray).
 // A frame whose inputs are not all there while max_pending_frames newer frames are waiting is counted in
 // frames_incomplete and dropped (never evaluated on partial inputs); so are those still waiting at the end.
+// After scoring or dropping a frame it publishes a std_msgs/Header with the frame's stamp on ack_topic: the
+// simulator's lockstep_topic, so a free-running evaluation waits for the slowest stage instead of dropping.
 // Outputs: out_dir/icp_frames.csv (one row per frame, series and counted truth leaf), out_dir/summary.json,
 // out_dir/report.md.
 #include <cstdio>
@@ -27,6 +29,7 @@
 #include "cornfusion/evaluation/report.hpp"
 #include "cornfusion/runtime/registry.hpp"
 #include "sensor_msgs/msg/Image.h"
+#include "std_msgs/msg/Header.h"
 
 namespace cornfusion::evaluation {
 
@@ -41,6 +44,7 @@ struct EvaluatorParams {
   double icp_min_iou = IcpParams{}.min_iou;
   int max_pending_frames = 30;
   int write_every_n_frames = 10;
+  std::string ack_topic = "/eval/frame_done";
 
   static void describe(runtime::ParamBinder<EvaluatorParams>& p) {
     p.field("scenario", &EvaluatorParams::scenario, "scenario name printed in the report");
@@ -61,6 +65,8 @@ struct EvaluatorParams {
             "frames waiting for inputs before the oldest is dropped as incomplete").range(1, 10000);
     p.field("write_every_n_frames", &EvaluatorParams::write_every_n_frames,
             "rewrite summary.json and report.md every this many evaluated frames").range(1, 1000000);
+    p.field("ack_topic", &EvaluatorParams::ack_topic,
+            "std_msgs/Header with each frame's stamp once it is scored or dropped (the simulator's lockstep_topic)");
     p.check("instance_labels", [](const EvaluatorParams& v) {
       return v.instance_labels.size() == v.instance_topics.size()
                  ? std::string()
@@ -85,6 +91,7 @@ class Evaluator : public runtime::Component {
     csv_path_ = p_.out_dir + "/icp_frames.csv";
     write_text_file(csv_path_, "stamp_ns,site,step,series,truth_id,visible_px,coverage,iou,fragments,complete\n");
     csv_.open(csv_path_, std::ios::app);
+    ack_pub_ = publisher<std_msgs::msg::Header>(p_.ack_topic, runtime::Qos::reliable());
 
     runtime::Qos q = runtime::Qos::sensor_data();
     q.depth = 100;
@@ -150,9 +157,11 @@ class Evaluator : public runtime::Component {
         continue;
       }
       evaluate(it->first, it->second);
+      ack(it->first);
       it = pending_.erase(it);
     }
     while (pending_.size() > static_cast<std::size_t>(p_.max_pending_frames)) {
+      ack(pending_.begin()->first);
       pending_.erase(pending_.begin());
       ++result_.frames_incomplete;
       count("frames_incomplete");
@@ -203,6 +212,12 @@ class Evaluator : public runtime::Component {
     if (result_.frames_evaluated % static_cast<std::size_t>(p_.write_every_n_frames) == 0) write_reports();
   }
 
+  void ack(int64_t stamp_ns) {
+    std_msgs::msg::Header h;
+    h.stamp(common::from_nanoseconds(stamp_ns));
+    ack_pub_.publish(std::move(h));
+  }
+
   void write_reports() {
     write_text_file(p_.out_dir + "/summary.json", summary_json(result_));
     write_text_file(p_.out_dir + "/report.md", report_markdown(result_));
@@ -214,6 +229,7 @@ class Evaluator : public runtime::Component {
   std::map<int64_t, Pending> pending_;
   std::string csv_path_;
   std::ofstream csv_;
+  runtime::Publisher<std_msgs::msg::Header> ack_pub_;
 };
 
 }  // namespace cornfusion::evaluation

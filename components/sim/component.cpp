@@ -16,8 +16,11 @@
 //
 // Timing: the simulator is the source of sim time, so it cannot run on graph timers (which, with
 // use_sim_time, wait for the /clock it publishes itself). It runs its own thread, paced by the wall
-// clock (sim seconds = rate_scale x wall seconds) or free-running (as fast as it computes). Nothing is
-// subscribed, so this thread is the component's only activity and no callback runs concurrently with it.
+// clock (sim seconds = rate_scale x wall seconds) or free-running (as fast as it computes). Free-running with
+// lockstep_topic set, it waits after each camera frame until a consumer acknowledges that frame's stamp (a
+// std_msgs/Header on that topic), so a slower graph drops nothing (back-pressure); a missing acknowledgement
+// times out after lockstep_timeout_s (counted). The acknowledgement callback only stores the stamp and wakes
+// the thread. Counter scenario_end_ms: the sim time at which the run ends (0 = never), for progress displays.
 // What is published depends only on the parameters (seed included) and sim time, never on wall time:
 // same seed -> bit-identical messages.
 #include <algorithm>
@@ -50,6 +53,7 @@
 #include "sensor_msgs/msg/Image.h"
 #include "sensor_msgs/msg/Imu.h"
 #include "sensor_msgs/msg/PointCloud2.h"
+#include "std_msgs/msg/Header.h"
 #include "tf2_msgs/msg/TFMessage.h"
 
 namespace cornfusion::sim {
@@ -174,6 +178,19 @@ class FieldSimulator : public runtime::Component {
                   std::to_string(sim_->scene().triangle_count()) + " triangles; " +
                   (p_.free_running ? std::string("free-running") : "x" + std::to_string(p_.rate_scale) + " real time") +
                   (end_ns_ == kNever ? std::string(", no end") : ", ends at sim time " + std::to_string(static_cast<double>(end_ns_) * 1e-9) + " s"));
+    if (end_ns_ != kNever) count("scenario_end_ms", static_cast<uint64_t>(std::max<int64_t>(end_ns_, 0) / 1000000));
+    if (!p_.lockstep_topic.empty()) {
+      if (!p_.free_running) throw std::invalid_argument("lockstep_topic needs free_running: true");
+      runtime::Qos q = runtime::Qos::reliable();
+      q.depth = 100;
+      subscribe<std_msgs::msg::Header>(p_.lockstep_topic, q, [this](std::shared_ptr<const std_msgs::msg::Header> m) {
+        {
+          std::lock_guard<std::mutex> lock(mutex_);
+          acked_ns_ = std::max(acked_ns_, common::to_nanoseconds(m->stamp()));
+        }
+        cv_.notify_all();
+      });
+    }
     thread_ = std::thread([this] { run(); });
   }
 
@@ -198,6 +215,21 @@ class FieldSimulator : public runtime::Component {
   bool stopping() {
     std::lock_guard<std::mutex> lock(mutex_);
     return stop_;
+  }
+  /// Lockstep: waits until the frame stamped `stamp_ns` is acknowledged; false if the component is being destroyed.
+  bool wait_for_ack(int64_t stamp_ns) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    const auto deadline = std::chrono::steady_clock::now() +
+                          std::chrono::nanoseconds(static_cast<int64_t>(p_.lockstep_timeout_s * 1e9));
+    const bool acked = cv_.wait_until(lock, deadline, [&] { return stop_ || acked_ns_ >= stamp_ns; });
+    if (stop_) return false;
+    if (!acked) {
+      lock.unlock();
+      count("lockstep_timeouts");
+      logger().warn("no acknowledgement of frame " + std::to_string(stamp_ns) + " ns on " + p_.lockstep_topic +
+                    " within " + std::to_string(p_.lockstep_timeout_s) + " s; going on");
+    }
+    return true;
   }
 
   void run() {
@@ -228,7 +260,10 @@ class FieldSimulator : public runtime::Component {
         }
         if (t == t_imu) timed("imu_us", [&] { step_imu(); });
         if (t == t_lidar) timed("lidar_us", [&] { step_lidar(); });
-        if (t == t_camera) timed("camera_us", [&] { step_camera(); });
+        if (t == t_camera) {
+          timed("camera_us", [&] { step_camera(); });
+          if (!p_.lockstep_topic.empty() && !wait_for_ack(start_ns_ + t)) return;
+        }
       }
       count("finished");
       const auto c = counters();
@@ -380,6 +415,7 @@ class FieldSimulator : public runtime::Component {
   std::mutex mutex_;
   std::condition_variable cv_;
   bool stop_ = false;
+  int64_t acked_ns_ = std::numeric_limits<int64_t>::min();  ///< newest acknowledged frame stamp (lockstep)
   std::thread thread_;  // last: started when everything above exists
 };
 

@@ -2,6 +2,7 @@
 // a container without DDS, with a recording sink: every topic is published with stamps on the
 // expected sim-time grid; the same seed gives bit-identical messages, another seed others; /tf_static
 // reaches a subscriber that joins late.
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -26,6 +27,7 @@
 #include "sensor_msgs/msg/Image.h"
 #include "sensor_msgs/msg/Imu.h"
 #include "sensor_msgs/msg/PointCloud2.h"
+#include "std_msgs/msg/Header.h"
 #include "tf2_msgs/msg/TFMessage.h"
 
 namespace {
@@ -419,6 +421,86 @@ TEST_F(SimComponentTest, TfStaticReachesALateSubscriberAndPacingFollowsWallTime)
   ASSERT_TRUE(Container::wait_for([&] { return rec->size(rec->tf_static) == 1; }, std::chrono::seconds(10)));
   EXPECT_EQ(rec->tf_static.front()->transforms().size(), 3u);
   c.shutdown(false);
+}
+
+/// Acknowledges each colour frame on /ack, and records whether sim time (the graph's clock, driven by the
+/// simulator's /clock) was ever ahead of the frame being handled: with lockstep the simulator waits for the
+/// acknowledgement, so it cannot have moved on.
+class Acker : public cornfusion::runtime::Component {
+ public:
+  explicit Acker(const ComponentContext& ctx) : Component(ctx) {
+    ack_ = publisher<std_msgs::msg::Header>("/ack", Qos::reliable());
+    Qos q = Qos::sensor_data();
+    q.depth = 1000;
+    subscribe<sensor_msgs::msg::Image>("/camera/color/image_raw", q, [this](std::shared_ptr<const sensor_msgs::msg::Image> m) {
+      const int64_t t = cornfusion::common::to_nanoseconds(m->header().stamp());
+      if (now() > t) ++clock_ahead_;
+      std_msgs::msg::Header h;
+      h.stamp(m->header().stamp());
+      ack_.publish(std::move(h));
+      ++frames_;
+    });
+  }
+  std::atomic<int> frames_{0}, clock_ahead_{0};
+
+ private:
+  cornfusion::runtime::Publisher<std_msgs::msg::Header> ack_;
+};
+
+void set(ParamValues& p, const std::string& name, cornfusion::runtime::ParamValue v) {
+  for (auto& [n, value] : p) {
+    if (n == name) {
+      value = std::move(v);
+      return;
+    }
+  }
+  p.emplace_back(name, std::move(v));
+}
+
+TEST_F(SimComponentTest, LockstepWaitsForEachFrameToBeAcknowledged) {
+  auto params = small_sim(3);
+  set(params, "lockstep_topic", std::string("/ack"));
+  Container c(container_options());
+  ComponentOptions ao;
+  ao.name = "acker";
+  auto& acker = static_cast<Acker&>(c.add_factory([](const ComponentContext& ctx) { return std::make_unique<Acker>(ctx); }, ao));
+  ComponentOptions so;
+  so.name = "simulator";
+  so.parameters = params;
+  auto& sim = c.add(kClass, so);
+  EXPECT_EQ(sim.counters().at("scenario_end_ms"), 300u);
+  c.start();
+  ASSERT_TRUE(Container::wait_for([&] { return finished(sim); }, std::chrono::seconds(60)));
+  ASSERT_TRUE(Container::wait_for([&] { return acker.frames_.load() == static_cast<int>(kFrames); }, std::chrono::seconds(10)));
+  EXPECT_EQ(acker.clock_ahead_.load(), 0) << "the simulator moved on before a frame was acknowledged";
+  EXPECT_EQ(sim.counters().count("lockstep_timeouts"), 0u);
+  c.shutdown(false);
+}
+
+TEST_F(SimComponentTest, LockstepTimesOutWhenNobodyAcknowledges) {
+  auto params = small_sim(3);
+  set(params, "lockstep_topic", std::string("/nobody"));
+  set(params, "lockstep_timeout_s", 0.02);
+  Container c(container_options());
+  ComponentOptions so;
+  so.name = "simulator";
+  so.parameters = params;
+  auto& sim = c.add(kClass, so);
+  c.start();
+  ASSERT_TRUE(Container::wait_for([&] { return finished(sim); }, std::chrono::seconds(60)));
+  EXPECT_EQ(sim.counters().at("lockstep_timeouts"), kFrames);  // every frame waited, then went on
+  c.shutdown(false);
+}
+
+TEST_F(SimComponentTest, LockstepNeedsFreeRunning) {
+  auto params = small_sim(3);
+  set(params, "lockstep_topic", std::string("/ack"));
+  set(params, "free_running", false);
+  Container c(container_options());
+  ComponentOptions so;
+  so.name = "simulator";
+  so.parameters = params;
+  EXPECT_THROW(c.add(kClass, so), std::exception);
 }
 
 }  // namespace

@@ -57,6 +57,8 @@ struct SimulationParams {
   double start_time_s = 0.0;
   double start_delay_s = 0.5;
   bool exit_at_end = false;
+  std::string lockstep_topic;       ///< free-running: wait for this std_msgs/Header topic to acknowledge each frame
+  double lockstep_timeout_s = 10.0;
   double camera_rate_hz = 30.0;
   double lidar_rate_hz = 10.0;
   double imu_rate_hz = 200.0;
@@ -271,6 +273,12 @@ void SimulationParams::describe(B& p) {
   p.field("start_delay_s", &P::start_delay_s, "wall time to wait before the first message, for subscribers [s]")
       .range(0.0, 60.0);
   p.field("exit_at_end", &P::exit_at_end, "shut the process down when the scenario / duration is over");
+  p.field("lockstep_topic", &P::lockstep_topic,
+          "free-running only: after each camera frame wait until a std_msgs/Header with its stamp (or later) arrives on "
+          "this topic (back-pressure from a consumer, e.g. the Evaluator's /eval/frame_done); empty = off");
+  p.field("lockstep_timeout_s", &P::lockstep_timeout_s,
+          "wall seconds to wait for a lockstep acknowledgement before going on (counted in lockstep_timeouts)")
+      .greater_than(0.0).max(3600.0);
   p.field("camera_rate_hz", &P::camera_rate_hz, "RGB-D frames per sim second (0 = camera off)").range(0.0, 1000.0);
   p.field("lidar_rate_hz", &P::lidar_rate_hz, "LiDAR revolutions per sim second (0 = LiDAR off)").range(0.0, 100.0);
   p.field("imu_rate_hz", &P::imu_rate_hz, "IMU samples per sim second (0 = IMU off)").range(0.0, 10000.0);
