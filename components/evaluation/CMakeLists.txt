@@ -17,7 +17,7 @@ cornfusion_component(cornfusion_evaluation_components SOURCES component.cpp
 # ---- corn eval (corn-eval) ------------------------------------------------------------------------
 # `corn eval SCENARIO`: `corn` runs corn-eval from its own directory for `corn eval ...`.
 add_executable(corn-eval tools/corn_eval.cpp)
-target_link_libraries(corn-eval PRIVATE cornfusion_cli cornfusion_warnings)
+target_link_libraries(corn-eval PRIVATE cornfusion_cli nlohmann_json::nlohmann_json cornfusion_warnings)
 add_dependencies(corn-eval cornfusion_evaluation_components)
 install(TARGETS corn-eval RUNTIME DESTINATION bin)
 # ---- end corn eval --------------------------------------------------------------------------------

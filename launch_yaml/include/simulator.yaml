@@ -6,6 +6,7 @@ arguments:
   free_running: {default: "false", description: "run sim time as fast as it computes (evaluation runs)"}
   exit_at_end: {default: "true", description: "stop the simulator's process when the scenario is over"}
   duration_s: {default: "0", description: "sim seconds to run (0 = to the scenario's end, or for ever)"}
+  lockstep_topic: {default: "", description: "free-running: wait for each frame's acknowledgement on this topic (evaluation)"}
 
 processes:
   - name: sim
@@ -20,3 +21,4 @@ processes:
           free_running: $(arg free_running)
           exit_at_end: $(arg exit_at_end)
           duration_s: $(arg duration_s)
+          lockstep_topic: "$(arg lockstep_topic)"

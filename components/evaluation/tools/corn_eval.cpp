@@ -1,5 +1,6 @@
 // corn-eval (run as `corn eval ...`): runs a scenario's evaluation graph and writes its report.
 //   corn eval SCENARIO [--frames N] [--out DIR] [--threads N] [--set name:=value ...] [name:=value ...]
+//   corn eval --compare A.yaml B.yaml ... (each run into DIR/<name>/, then one table of their summaries)
 // SCENARIO is a name of launch_yaml/eval/ (found from the working directory upwards) or a launch file. The
 // launch file is the same YAML `corn launch` runs (simulator + the stages + the Evaluator component, named
 // `evaluator`); here all its processes run in this one process (in-process transport, no DDS), in
@@ -19,6 +20,8 @@
 
 #include <unistd.h>
 
+#include <nlohmann/json.hpp>
+
 #include "cli.hpp"
 #include "cornfusion/runtime/container.hpp"
 #include "cornfusion/runtime/launch.hpp"
@@ -32,11 +35,14 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: corn eval SCENARIO [--frames N] [--out DIR] [--threads N] [--set name:=value ...] [name:=value ...]\n"
+    "       corn eval --compare A.yaml B.yaml ... [same options]\n"
     "  Runs launch_yaml/eval/SCENARIO.yaml (or a launch file) in this process, in free-running sim time, and\n"
     "  writes DIR/report.md, DIR/summary.json and per-frame CSVs (DIR default: eval/SCENARIO).\n"
     "  --frames N   stop after N evaluated camera frames (default: the scenario's end)\n"
     "  --threads N  executor threads (default 2)\n"
-    "  --set / name:=value  launch arguments of the file (seed:=2, segmenter:=yolov8_onnx, ...)\n";
+    "  --set / name:=value  launch arguments of the file (seed:=2, segmenter:=yolov8_onnx, ...)\n"
+    "  --compare    run every file (into DIR/<name>/, DIR default eval/compare) and print one table of their\n"
+    "               summary.json figures\n";
 
 std::string eval_file(const std::string& scenario) {
   if (scenario.find('/') != std::string::npos || fs::path(scenario).extension() == ".yaml") return scenario;
@@ -63,10 +69,60 @@ std::string clock_text(double s) {
   return buf;
 }
 
-int run(tools::Args& args) {
-  std::string scenario, out;
+/// One Markdown table: a row per numeric key of the runs' summary.json files, a column per run.
+std::string compare_table(const std::vector<std::string>& files, const std::vector<std::string>& dirs) {
+  std::vector<nlohmann::json> summaries;
+  std::vector<std::string> keys;
+  for (const std::string& d : dirs) {
+    std::ifstream f(d + "/summary.json");
+    nlohmann::json j = f ? nlohmann::json::parse(f, nullptr, false) : nlohmann::json();
+    if (j.is_discarded() || !j.is_object()) j = nlohmann::json::object();
+    for (const auto& [k, v] : j.items()) {
+      if ((v.is_number() || v.is_null()) && std::find(keys.begin(), keys.end(), k) == keys.end()) keys.push_back(k);
+    }
+    summaries.push_back(std::move(j));
+  }
+  std::ostringstream o;
+  o << "| key";
+  for (const std::string& f : files) o << " | " << fs::path(f).stem().string();
+  o << " |\n|---";
+  for (std::size_t k = 0; k < files.size(); ++k) o << "|---:";
+  o << "|\n";
+  for (const std::string& key : keys) {
+    o << "| " << key;
+    for (const nlohmann::json& j : summaries) {
+      o << " | ";
+      if (!j.contains(key) || j[key].is_null()) {
+        o << "–";
+      } else if (j[key].is_number_integer()) {
+        o << j[key].get<int64_t>();
+      } else {
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%.2f", j[key].get<double>());
+        o << buf;
+      }
+    }
+    o << " |\n";
+  }
+  return o.str();
+}
+
+struct EvalOptions {
   int64_t frames = 0, threads = 2;
   std::vector<std::string> overrides;
+  bool print_report = true;
+};
+
+int run_one(const std::string& file, const std::string& out, const EvalOptions& opt);
+
+int run(tools::Args& args) {
+  std::string out;
+  std::vector<std::string> scenarios;
+  bool compare = false;
+  EvalOptions opt;
+  int64_t& frames = opt.frames;
+  int64_t& threads = opt.threads;
+  std::vector<std::string>& overrides = opt.overrides;
   while (!args.done()) {
     const std::string w = args.next();
     if (w == "--frames") {
@@ -75,6 +131,8 @@ int run(tools::Args& args) {
       out = args.value(w);
     } else if (w == "--threads") {
       threads = args.integer(w, 1, 64);
+    } else if (w == "--compare") {
+      compare = true;
     } else if (w == "--set") {
       const std::string o = args.value(w);
       if (!tools::is_override(o)) throw tools::UsageError("--set takes name:=value, not '" + o + "'");
@@ -83,15 +141,34 @@ int run(tools::Args& args) {
       overrides.push_back(w);
     } else if (tools::is_option(w)) {
       throw tools::UsageError("unknown option " + w);
-    } else if (scenario.empty()) {
-      scenario = w;
     } else {
-      throw tools::UsageError("a second scenario '" + w + "'");
+      scenarios.push_back(w);
     }
   }
-  if (scenario.empty()) throw tools::UsageError("no scenario");
-  const std::string file = eval_file(scenario);
-  if (out.empty()) out = "eval/" + fs::path(file).stem().string();
+  if (scenarios.empty()) throw tools::UsageError("no scenario");
+  if (!compare) {
+    if (scenarios.size() > 1) throw tools::UsageError("a second scenario '" + scenarios[1] + "' (use --compare)");
+    const std::string file = eval_file(scenarios.front());
+    return run_one(file, out.empty() ? "eval/" + fs::path(file).stem().string() : out, opt);
+  }
+  // --compare: each file into OUT/<stem>/ (OUT default eval/compare), then one table of their summaries.
+  if (scenarios.size() < 2) throw tools::UsageError("--compare needs at least two launch files");
+  if (out.empty()) out = "eval/compare";
+  std::vector<std::string> files, dirs;
+  for (const std::string& s : scenarios) {
+    files.push_back(eval_file(s));
+    dirs.push_back(out + "/" + fs::path(files.back()).stem().string());
+  }
+  opt.print_report = false;
+  int worst = tools::kExitOk;
+  for (std::size_t k = 0; k < files.size(); ++k) worst = std::max(worst, run_one(files[k], dirs[k], opt));
+  std::cout << compare_table(files, dirs);
+  return worst;
+}
+
+int run_one(const std::string& file, const std::string& out, const EvalOptions& opt) {
+  const int64_t frames = opt.frames, threads = opt.threads;
+  std::vector<std::string> overrides = opt.overrides;
   overrides.insert(overrides.begin(), {"free_running:=true", "out_dir:=" + out});
 
   const runtime::LoadReport loaded = runtime::load_component_libraries(runtime::component_search_path());
@@ -163,7 +240,7 @@ int run(tools::Args& args) {
   progress(true);
   const int code = container.exit_code();
   std::ifstream report(out + "/report.md");
-  if (report) std::cout << report.rdbuf();
+  if (report && opt.print_report) std::cout << report.rdbuf();
   return code == 0 ? tools::kExitOk : tools::kExitFailure;
 }
 
