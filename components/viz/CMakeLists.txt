@@ -7,3 +7,13 @@ cornfusion_library(cornfusion_viz
           src/tiles.cpp src/png.cpp
   DEPS Eigen3::Eigen opencv_core
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs)
+
+# ---- the recognition overlay (cornfusion_viz_overlay) + OverlayPublisher ------------------------
+# Draws InstanceSets (cornfusion_common) on images: kept apart so cornfusion_viz stays free of messages.
+cornfusion_library(cornfusion_viz_overlay
+  SOURCES src/recognition_overlay.cpp
+  DEPS cornfusion_viz cornfusion_common
+  PRIVATE_DEPS opencv_imgproc)
+cornfusion_component(cornfusion_viz_components SOURCES component.cpp
+  DEPS cornfusion_viz_overlay cornfusion_common)
+# ---- end recognition overlay ------------------------------------------------------------------------
