@@ -109,8 +109,9 @@ class Evaluator : public runtime::Component {
       pending(m->header().stamp()).truth = m;
       try_evaluate();
     });
+    // Instance arrays: best effort accepts both reliable and best-effort publishers (stages differ).
     for (std::size_t k = 0; k < p_.instance_topics.size(); ++k) {
-      subscribe<corn_msgs::msg::InstanceArray>(p_.instance_topics[k], r,
+      subscribe<corn_msgs::msg::InstanceArray>(p_.instance_topics[k], q,
                                                [this, k](std::shared_ptr<const corn_msgs::msg::InstanceArray> m) {
                                                  Pending& f = pending(m->header().stamp());
                                                  f.instances[k] = m;

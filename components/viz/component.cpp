@@ -61,16 +61,15 @@ class OverlayPublisher : public runtime::Component {
       pending(m->header().stamp()).image = m;
       flush();
     });
-    runtime::Qos r = runtime::Qos::reliable();
-    r.depth = 30;
+    // Best effort: accepts reliable and best-effort publishers alike.
     for (std::size_t k = 0; k < layer_topics_.size(); ++k) {
-      subscribe<corn_msgs::msg::InstanceArray>(layer_topics_[k], r, [this, k](std::shared_ptr<const corn_msgs::msg::InstanceArray> m) {
+      subscribe<corn_msgs::msg::InstanceArray>(layer_topics_[k], q, [this, k](std::shared_ptr<const corn_msgs::msg::InstanceArray> m) {
         pending(m->header().stamp()).layers[k] = m;
         flush();
       });
     }
     if (!p_.features_topic.empty()) {
-      subscribe<corn_msgs::msg::CornFeatures>(p_.features_topic, r, [this](std::shared_ptr<const corn_msgs::msg::CornFeatures> m) {
+      subscribe<corn_msgs::msg::CornFeatures>(p_.features_topic, q, [this](std::shared_ptr<const corn_msgs::msg::CornFeatures> m) {
         features_ = m;
       });
     }
