@@ -58,3 +58,13 @@ add_dependencies(benchmarks bench_sim_frame)
 add_executable(bench_sim_rig EXCLUDE_FROM_ALL bench_sim_rig.cpp)
 target_link_libraries(bench_sim_rig PRIVATE cornfusion_sim cornfusion_warnings)
 add_dependencies(benchmarks bench_sim_rig)
+
+# ---- segmentation (cornfusion_segmentation) ------------------------------------------------------
+# Per frame: the YOLOv8n-seg forward at 320 px (baseline) vs letterbox, decoding (boxes, NMS, masks) and
+# contours; the oracle's error model vs the oracle with every error off.
+add_executable(bench_segmentation EXCLUDE_FROM_ALL bench_segmentation.cpp)
+target_link_libraries(bench_segmentation PRIVATE cornfusion_segmentation opencv_imgcodecs cornfusion_warnings)
+target_compile_definitions(bench_segmentation PRIVATE
+  CORNFUSION_YOLO_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/yolov8n-seg")
+add_dependencies(benchmarks bench_segmentation)
+# ---- end segmentation ----------------------------------------------------------------------------
