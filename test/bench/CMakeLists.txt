@@ -68,3 +68,14 @@ target_compile_definitions(bench_segmentation PRIVATE
   CORNFUSION_YOLO_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/yolov8n-seg")
 add_dependencies(benchmarks bench_segmentation)
 # ---- end segmentation ----------------------------------------------------------------------------
+
+# ---- stalks ----
+# FILL-DBSCAN per frame (8 stalks x 2k points) against plain 3D DBSCAN, and our DBSCAN against
+# scikit-learn's (10k / 100k points) in the same run.
+add_executable(bench_stalks EXCLUDE_FROM_ALL bench_stalks.cpp)
+target_link_libraries(bench_stalks PRIVATE cornfusion_stalks cornfusion_warnings)
+target_include_directories(bench_stalks PRIVATE ${PROJECT_SOURCE_DIR}/test/stalks)
+target_compile_definitions(bench_stalks PRIVATE
+  BENCH_SKLEARN_SCRIPT="${PROJECT_SOURCE_DIR}/test/stalks/sklearn_dbscan.py")
+add_dependencies(benchmarks bench_stalks)
+# ---- end stalks ----

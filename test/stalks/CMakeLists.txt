@@ -1,0 +1,23 @@
+# Stalk clustering tests (components/stalks).
+
+# ---- stalk algorithms (cornfusion_stalks) --------------------------------------------------------
+cornfusion_gtest(test_stalks_dbscan SOURCES test_dbscan.cpp DEPS cornfusion_stalks LABELS stalks)
+cornfusion_gtest(test_stalks_fill_dbscan SOURCES test_fill_dbscan.cpp DEPS cornfusion_stalks LABELS stalks)
+cornfusion_gtest(test_stalks_cloud_file SOURCES test_cloud_file.cpp DEPS cornfusion_stalks LABELS stalks)
+cornfusion_gtest(test_stalks_tracking SOURCES test_tracking.cpp DEPS cornfusion_stalks LABELS stalks)
+cornfusion_gtest(test_stalks_row_fit SOURCES test_row_fit.cpp DEPS cornfusion_stalks LABELS stalks)
+# Against an independent implementation: scikit-learn's DBSCAN via /usr/bin/python3 (Debian
+# python3-sklearn, python3-numpy); fails with a clear message when they are missing. Label interop only:
+# cornfusion_gtest cannot give a test two labels (gtest_discover_tests splits the list).
+cornfusion_gtest(test_stalks_dbscan_sklearn SOURCES test_dbscan_sklearn.cpp DEPS cornfusion_stalks
+  LABELS interop TIMEOUT 300)
+# ---- end stalk algorithms ------------------------------------------------------------------------
+
+# ---- corn stalks (corn-stalks) -------------------------------------------------------------------
+# Runs the built tool: the maize plant scan (../shared/data/maize_plant_polycam, skipped when absent),
+# a synthetic multi-plant field file, and the bad-input exits.
+cornfusion_gtest(test_stalks_tool SOURCES test_corn_stalks.cpp DEPS cornfusion_stalks LABELS stalks)
+add_dependencies(test_stalks_tool corn-stalks)
+target_compile_definitions(test_stalks_tool PRIVATE CORN_STALKS_EXE="$<TARGET_FILE:corn-stalks>"
+  MAIZE_PLANT_DIR="${PROJECT_SOURCE_DIR}/../shared/data/maize_plant_polycam")
+# ---- end corn stalks -----------------------------------------------------------------------------
