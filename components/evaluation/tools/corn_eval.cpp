@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -187,7 +188,8 @@ int run_one(const std::string& file, const std::string& out, const EvalOptions& 
   co.use_sim_time = true;
   co.threads = static_cast<std::size_t>(threads);
   co.diagnostics_period_s = 0.0;
-  runtime::Container container(co);
+  auto owned = std::make_unique<runtime::Container>(co);
+  runtime::Container& container = *owned;
   const runtime::Component* evaluator = nullptr;
   const runtime::Component* simulator = nullptr;
   for (const runtime::LaunchProcess& p : launch.processes) {
@@ -239,6 +241,7 @@ int run_one(const std::string& file, const std::string& out, const EvalOptions& 
   spinner.join();
   progress(true);
   const int code = container.exit_code();
+  owned.reset();  // destroys the components: the Evaluator writes its final report
   std::ifstream report(out + "/report.md");
   if (report && opt.print_report) std::cout << report.rdbuf();
   return code == 0 ? tools::kExitOk : tools::kExitFailure;
