@@ -79,3 +79,15 @@ target_compile_definitions(bench_stalks PRIVATE
   BENCH_SKLEARN_SCRIPT="${PROJECT_SOURCE_DIR}/test/stalks/sklearn_dbscan.py")
 add_dependencies(benchmarks bench_stalks)
 # ---- end stalks ----
+
+# ---- fusion ----
+# Voxel-nearest downsampling and NDT registration, ours vs PCL on the small_gicp Velodyne pair
+# (same input, same result; time per call and the ratio).
+find_package(PCL 1.13 REQUIRED COMPONENTS common filters kdtree registration)
+add_executable(bench_fusion EXCLUDE_FROM_ALL bench_fusion.cpp)
+target_link_libraries(bench_fusion PRIVATE cornfusion_fusion pcl_common pcl_filters pcl_kdtree cornfusion_warnings)
+target_include_directories(bench_fusion PRIVATE ${PROJECT_SOURCE_DIR}/test/fusion)
+target_compile_definitions(bench_fusion PRIVATE
+  CORNFUSION_SMALL_GICP_DIR="${PROJECT_SOURCE_DIR}/../shared/data/small_gicp")
+add_dependencies(benchmarks bench_fusion)
+# ---- end fusion ----

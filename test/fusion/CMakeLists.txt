@@ -1,0 +1,12 @@
+# Fusion tests (components/fusion).
+
+# ---- fusion algorithms (cornfusion_fusion) -------------------------------------------------------
+find_package(PCL 1.13 REQUIRED COMPONENTS common filters)
+cornfusion_gtest(test_fusion_voxel SOURCES test_fusion_voxel.cpp DEPS cornfusion_fusion pcl_common pcl_filters)
+# The NDT tests read the real Velodyne pair from ../shared/data/small_gicp (skipped when absent).
+cornfusion_gtest(test_fusion_ndt SOURCES test_fusion_ndt.cpp DEPS cornfusion_fusion TIMEOUT 300)
+target_compile_definitions(test_fusion_ndt PRIVATE
+  CORNFUSION_SMALL_GICP_DIR="${PROJECT_SOURCE_DIR}/../shared/data/small_gicp")
+cornfusion_gtest(test_fusion_imu SOURCES test_fusion_imu.cpp DEPS cornfusion_fusion)
+cornfusion_gtest(test_fusion_weights SOURCES test_fusion_weights.cpp DEPS cornfusion_fusion)
+# ---- end fusion algorithms -----------------------------------------------------------------------
