@@ -91,3 +91,11 @@ target_compile_definitions(bench_fusion PRIVATE
   CORNFUSION_SMALL_GICP_DIR="${PROJECT_SOURCE_DIR}/../shared/data/small_gicp")
 add_dependencies(benchmarks bench_fusion)
 # ---- end fusion ----
+
+# ---- leaf_postprocess ----
+# Per-frame cost of MaskPostprocess, LeafMerge (circles vs exact offset, closing vs inflated) and
+# OverlapCheck with 20 instances; baseline: the corn_msgs round trip of the same instances.
+add_executable(bench_leaf_postprocess EXCLUDE_FROM_ALL bench_leaf_postprocess.cpp)
+target_link_libraries(bench_leaf_postprocess PRIVATE cornfusion_leaf_postprocess opencv_imgproc cornfusion_warnings)
+add_dependencies(benchmarks bench_leaf_postprocess)
+# ---- end leaf_postprocess ----

@@ -1,0 +1,222 @@
+#include "cornfusion/leaf_postprocess/leaf_merge.hpp"
+
+#include <algorithm>
+#include <numeric>
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+
+#include "cornfusion/leaf_postprocess/error.hpp"
+#include "param_validator.hpp"
+#include "raster.hpp"
+
+namespace cornfusion::leaf_postprocess {
+namespace {
+
+struct UnionFind {
+  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), std::size_t{0}); }
+  std::size_t find(std::size_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  }
+  void unite(std::size_t a, std::size_t b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);  // the root is the smallest index
+  }
+  std::vector<std::size_t> parent;
+};
+
+/// Bounding box of a region's rings (float pixels); empty rect for an empty region.
+cv::Rect2d bounds(const Region& r) {
+  bool any = false;
+  double x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  for (const Contour& c : r.rings) {
+    for (const cv::Point2f& p : c) {
+      if (!any) {
+        x0 = x1 = p.x;
+        y0 = y1 = p.y;
+        any = true;
+      }
+      x0 = std::min(x0, static_cast<double>(p.x));
+      y0 = std::min(y0, static_cast<double>(p.y));
+      x1 = std::max(x1, static_cast<double>(p.x));
+      y1 = std::max(y1, static_cast<double>(p.y));
+    }
+  }
+  return any ? cv::Rect2d(x0, y0, x1 - x0, y1 - y0) : cv::Rect2d();
+}
+
+bool boxes_touch(const cv::Rect2d& a, const cv::Rect2d& b) {
+  return a.x <= b.x + b.width && b.x <= a.x + a.width && a.y <= b.y + b.height && b.y <= a.y + a.height;
+}
+
+/// The geometry of an instance: its contours, or its mask's outer contours when it has none.
+std::vector<Contour> geometry_of(const common::Instance& in, const detail::PlacedMask& px) {
+  if (!in.contours.empty() || px.mask.empty()) return in.contours;
+  std::vector<std::vector<cv::Point>> raw;
+  cv::findContours(px.mask.clone(), raw, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  std::vector<Contour> out;
+  for (const auto& r : raw) {
+    Contour c;
+    for (const cv::Point& p : r) c.emplace_back(static_cast<float>(p.x + px.origin.x), static_cast<float>(p.y + px.origin.y));
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
+}  // namespace
+
+void validate(const LeafMergeParams& params) { detail::validate_params(params, "LeafMergeParams"); }
+
+ExpansionOptions expansion_options(const LeafMergeParams& p, double radius_px) {
+  ExpansionOptions o;
+  o.method = p.method == "circles" ? OffsetMethod::kCircles : OffsetMethod::kExactOffset;
+  o.radius_px = radius_px;
+  o.point_spacing_px = p.point_spacing_px;
+  o.arc_tolerance_px = p.arc_tolerance_px;
+  o.max_circles = static_cast<std::size_t>(p.max_circles_per_fragment);
+  return o;
+}
+
+LeafMergeResult merge_leaves(const InstanceSet& in, const LeafMergeParams& p, const DepthFrame* depth) {
+  validate(p);
+  detail::check_image_size(in);
+  const bool metric = p.radius_m > 0.0;
+  if (metric) {
+    if (depth == nullptr) throw std::invalid_argument("merge_leaves: radius_m > 0 needs a depth frame");
+    validate(*depth, in.image_width, in.image_height);
+  }
+  const bool inflated = p.outline == "inflated";
+  const cv::Size image(in.image_width, in.image_height);
+  const std::size_t n = in.instances.size();
+
+  LeafMergeResult result;
+  result.instances.image_width = in.image_width;
+  result.instances.image_height = in.image_height;
+  result.instances.source = in.source;
+  result.radius_px.assign(n, 0.0);
+
+  std::vector<detail::PlacedMask> pixels(n);
+  std::vector<std::vector<Contour>> geometry(n);
+  std::vector<Region> expanded(n);
+  std::vector<cv::Rect2d> box(n);
+  std::vector<bool> leaf(n, false);
+  for (std::size_t i = 0; i < n; ++i) {
+    const common::Instance& inst = in.instances[i];
+    pixels[i] = detail::instance_pixels(inst, image);  // validates box / mask / contours of every instance
+    if (inst.object_class != common::ObjectClass::kLeaf) continue;
+    geometry[i] = geometry_of(inst, pixels[i]);
+    if (geometry[i].empty()) continue;  // nothing to expand: passes through
+    leaf[i] = true;
+    ++result.leaf_fragments;
+    double r = p.radius_px;
+    if (metric) {
+      const double z = pixels[i].mask.empty()
+                           ? 0.0
+                           : median_depth_m(*depth, pixels[i].mask, pixels[i].origin, p.min_depth_m, p.max_depth_m);
+      if (z > 0.0) {
+        r = std::clamp(depth->fx_px * p.radius_m / z, p.min_radius_px, p.max_radius_px);
+      } else {
+        ++result.fragments_without_depth;
+      }
+    }
+    result.radius_px[i] = r;
+    ExpansionStats stats;
+    expanded[i] = expand(geometry[i], expansion_options(p, r), &stats);
+    result.spacing_widened += stats.spacing_widened ? 1 : 0;
+    box[i] = bounds(expanded[i]);
+  }
+
+  UnionFind uf(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!leaf[i]) continue;
+    for (std::size_t j = i + 1; j < n; ++j) {
+      if (!leaf[j] || uf.find(i) == uf.find(j) || !boxes_touch(box[i], box[j])) continue;
+      if (area_px2(intersect(expanded[i], expanded[j])) > p.min_overlap_px2) uf.unite(i, j);
+    }
+  }
+  std::vector<std::vector<std::size_t>> members(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (leaf[i]) members[uf.find(i)].push_back(i);
+  }
+
+  const cv::Rect full(0, 0, image.width, image.height);
+  for (std::size_t i = 0; i < n; ++i) {
+    const common::Instance& inst = in.instances[i];
+    if (!leaf[i]) {
+      result.instances.instances.push_back(inst);
+      continue;
+    }
+    if (uf.find(i) != i) continue;  // emitted with its cluster's first fragment
+    const std::vector<std::size_t>& m = members[i];
+    if (m.size() == 1 && !inflated) {
+      result.instances.instances.push_back(inst);
+      continue;
+    }
+    // The outline.
+    Region outline;
+    if (inflated) {
+      std::vector<Region> parts;
+      for (const std::size_t k : m) parts.push_back(expanded[k]);
+      outline = unite(parts);
+    } else {
+      double rc = 0.0;
+      for (const std::size_t k : m) rc = std::max(rc, result.radius_px[k]);
+      std::vector<Region> parts;
+      std::vector<Contour> fragments;
+      for (const std::size_t k : m) {
+        parts.push_back(result.radius_px[k] == rc ? expanded[k] : expand(geometry[k], expansion_options(p, rc)));
+        fragments.insert(fragments.end(), geometry[k].begin(), geometry[k].end());
+      }
+      outline = unite({region_of(fragments), shrink(unite(parts), rc, p.arc_tolerance_px)});
+    }
+    common::Instance out;
+    out.object_class = common::ObjectClass::kLeaf;
+    out.id = inst.id;
+    out.score = inst.score;
+    std::vector<uint32_t> ids;
+    for (const std::size_t k : m) {
+      const common::Instance& f = in.instances[k];
+      out.id = std::min(out.id, f.id);
+      out.score = std::max(out.score, f.score);
+      if (f.fragment_ids.empty()) {
+        ids.push_back(f.id);
+      } else {
+        ids.insert(ids.end(), f.fragment_ids.begin(), f.fragment_ids.end());
+      }
+    }
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    out.fragment_ids = ids;
+    out.contours = outer_rings(outline);
+    if (out.contours.empty()) {  // degenerate fragments (no area): keep their own geometry
+      for (const std::size_t k : m) out.contours.insert(out.contours.end(), geometry[k].begin(), geometry[k].end());
+    }
+    out.box = detail::contour_bounds(out.contours, full);
+    if (out.box.empty()) out.box = cv::Rect(0, 0, 1, 1);
+    out.mask = cv::Mat::zeros(out.box.size(), CV_8UC1);
+    detail::fill_contours(out.contours, out.mask, out.box.tl(), kGapLabel);
+    for (const std::size_t k : m) {
+      const common::Instance& f = in.instances[k];
+      const uint32_t key = f.fragment_ids.empty() || std::count(f.fragment_ids.begin(), f.fragment_ids.end(), f.id)
+                               ? f.id
+                               : f.fragment_ids.front();
+      const auto at = static_cast<std::size_t>(std::lower_bound(ids.begin(), ids.end(), key) - ids.begin());
+      const auto label = static_cast<uint8_t>(std::min<std::size_t>(at + 1, kMaxFragmentLabel));
+      const detail::PlacedMask& px = pixels[k];
+      if (px.mask.empty()) continue;
+      const cv::Rect src(px.origin, px.mask.size());
+      const cv::Rect common_rect = src & out.box;
+      if (common_rect.empty()) continue;
+      cv::Mat dst = out.mask(cv::Rect(common_rect.tl() - out.box.tl(), common_rect.size()));
+      const cv::Mat from = px.mask(cv::Rect(common_rect.tl() - px.origin, common_rect.size()));
+      dst.setTo(label, from != 0);
+    }
+    if (m.size() >= 2) ++result.merged_leaves;
+    result.instances.instances.push_back(std::move(out));
+  }
+  return result;
+}
+
+}  // namespace cornfusion::leaf_postprocess
