@@ -42,6 +42,7 @@ struct EvaluatorParams {
   int icp_min_visible_px = IcpParams{}.min_visible_px;
   double icp_min_coverage = IcpParams{}.min_coverage;
   double icp_min_iou = IcpParams{}.min_iou;
+  int icp_boundary_tolerance_px = IcpParams{}.boundary_tolerance_px;
   int max_pending_frames = 30;
   int write_every_n_frames = 10;
   std::string ack_topic = "/eval/frame_done";
@@ -61,6 +62,8 @@ struct EvaluatorParams {
             "share of a truth leaf's pixels one instance must hold").greater_than(0.0).max(1.0);
     p.field("icp_min_iou", &EvaluatorParams::icp_min_iou, "IoU that instance must have with the leaf")
         .greater_than(0.0).max(1.0);
+    p.field("icp_boundary_tolerance_px", &EvaluatorParams::icp_boundary_tolerance_px,
+            "instances are dilated by this for the coverage test (mask boundary tolerance) [px]").range(0, 50);
     p.field("max_pending_frames", &EvaluatorParams::max_pending_frames,
             "frames waiting for inputs before the oldest is dropped as incomplete").range(1, 10000);
     p.field("write_every_n_frames", &EvaluatorParams::write_every_n_frames,
@@ -82,6 +85,7 @@ class Evaluator : public runtime::Component {
     icp_params_.min_visible_px = p_.icp_min_visible_px;
     icp_params_.min_coverage = p_.icp_min_coverage;
     icp_params_.min_iou = p_.icp_min_iou;
+    icp_params_.boundary_tolerance_px = p_.icp_boundary_tolerance_px;
     validate(icp_params_);
     result_.scenario = p_.scenario;
     result_.group_name = p_.group_by == "none" ? "" : p_.group_by == "site" ? "site" : "step";

@@ -159,10 +159,11 @@ TEST_F(EvaluatorComponentTest, ScoresPairedFramesAndCountsIncompleteOnes) {
   EXPECT_NEAR(summary["icp_post_pct"].get<double>(), 100.0, 1e-9);
   EXPECT_EQ(summary["icp_raw_counted"], 3);
   EXPECT_DOUBLE_EQ(summary["paper"]["icp_field_raw_pct"].get<double>(), 80.4);
-  // One CSV row per frame, series and leaf: 3 frames x 2 series.
+  // One CSV row per frame, series and leaf: 3 frames x 2 series. A half covers 18 of 32 columns within the
+  // 2 px boundary tolerance: coverage 0.5625, IoU 0.5.
   const std::string csv = read(out_ / "icp_frames.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 6);
-  EXPECT_NE(csv.find("1000000,2,0,raw,5,768,0.5,0.5,2,0"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("1000000,2,0,raw,5,768,0.5625,0.5,2,0"), std::string::npos) << csv;
   // The report's table has the two sites and the overall line.
   const std::string md = read(out_ / "report.md");
   EXPECT_NE(md.find("| site | raw (/raw) | post (/post) | leaf-frames |"), std::string::npos) << md;

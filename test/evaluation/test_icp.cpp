@@ -59,6 +59,12 @@ InstanceSet predictions(std::vector<Instance> in) {
   return s;
 }
 
+IcpParams exact() {
+  IcpParams p;
+  p.boundary_tolerance_px = 0;
+  return p;
+}
+
 TEST(Icp, AnExactInstanceIsComplete) {
   Truth t;
   t.add({10, 10, 40, 30}, 5, ObjectClass::kLeaf);
@@ -76,7 +82,7 @@ TEST(Icp, TwoHalvesAreFragmentsNotComplete) {
   Truth t;
   t.add({10, 10, 40, 30}, 5, ObjectClass::kLeaf);
   const auto r = recognise_leaves(t.ids, t.cls, predictions({leaf(1, {{10, 10, 20, 30}}), leaf(2, {{30, 10, 20, 30}})}),
-                                  IcpParams{});
+                                  exact());
   ASSERT_EQ(r.size(), 1u);
   EXPECT_DOUBLE_EQ(r[0].best_coverage, 0.5);
   EXPECT_EQ(r[0].fragments, 2);
@@ -91,8 +97,26 @@ TEST(Icp, CoverageThresholdIsInclusive) {
   Truth t;
   t.add({0, 0, 100, 10}, 7, ObjectClass::kLeaf);
   // 80 of 100 columns: coverage 0.80 exactly, IoU 0.80.
-  EXPECT_TRUE(recognise_leaves(t.ids, t.cls, predictions({leaf(1, {{0, 0, 80, 10}})}), IcpParams{}).at(0).complete);
-  EXPECT_FALSE(recognise_leaves(t.ids, t.cls, predictions({leaf(1, {{0, 0, 79, 10}})}), IcpParams{}).at(0).complete);
+  EXPECT_TRUE(recognise_leaves(t.ids, t.cls, predictions({leaf(1, {{0, 0, 80, 10}})}), exact()).at(0).complete);
+  EXPECT_FALSE(recognise_leaves(t.ids, t.cls, predictions({leaf(1, {{0, 0, 79, 10}})}), exact()).at(0).complete);
+}
+
+TEST(Icp, BoundaryToleranceForgivesAShavedEdgeNotAGap) {
+  Truth t;
+  t.add({0, 20, 100, 6}, 7, ObjectClass::kLeaf);  // a thin leaf, 6 px wide
+  // Shaved by 2 px on both long sides: 1/3 of its pixels, coverage 0.33 exact, 1 within 2 px.
+  const auto shaved = predictions({leaf(1, {{0, 22, 100, 2}})});
+  EXPECT_FALSE(recognise_leaves(t.ids, t.cls, shaved, exact()).at(0).complete);
+  IcpParams tolerant;
+  tolerant.min_iou = 0.3;
+  EXPECT_DOUBLE_EQ(recognise_leaves(t.ids, t.cls, shaved, tolerant).at(0).best_coverage, 1.0);
+  EXPECT_TRUE(recognise_leaves(t.ids, t.cls, shaved, tolerant).at(0).complete);
+  // Two halves 10 px apart: the gap is wider than twice the tolerance, still fragments.
+  const auto halves = predictions({leaf(1, {{0, 20, 45, 6}}), leaf(2, {{55, 20, 45, 6}})});
+  const auto r = recognise_leaves(t.ids, t.cls, halves, IcpParams{});
+  EXPECT_LT(r.at(0).best_coverage, 0.8);
+  EXPECT_EQ(r.at(0).fragments, 2);
+  EXPECT_FALSE(r.at(0).complete);
 }
 
 TEST(Icp, ABlobOfThreeLeavesIsNotComplete) {
@@ -100,7 +124,7 @@ TEST(Icp, ABlobOfThreeLeavesIsNotComplete) {
   t.add({0, 0, 30, 30}, 1, ObjectClass::kLeaf);
   t.add({30, 0, 30, 30}, 2, ObjectClass::kLeaf);
   t.add({60, 0, 30, 30}, 3, ObjectClass::kLeaf);
-  const auto r = recognise_leaves(t.ids, t.cls, predictions({leaf(9, {{0, 0, 90, 30}})}), IcpParams{});
+  const auto r = recognise_leaves(t.ids, t.cls, predictions({leaf(9, {{0, 0, 90, 30}})}), exact());
   ASSERT_EQ(r.size(), 3u);
   for (const auto& x : r) {
     EXPECT_DOUBLE_EQ(x.best_coverage, 1.0);
@@ -141,6 +165,9 @@ TEST(Icp, RefusesMismatchedInputs) {
                std::invalid_argument);
   IcpParams bad;
   bad.min_coverage = 0.0;
+  EXPECT_THROW(recognise_leaves(t.ids, t.cls, predictions({}), bad), std::invalid_argument);
+  bad = IcpParams{};
+  bad.boundary_tolerance_px = -1;
   EXPECT_THROW(recognise_leaves(t.ids, t.cls, predictions({}), bad), std::invalid_argument);
   // No leaves in view: nothing counted.
   EXPECT_TRUE(recognise_leaves(t.ids, t.cls, predictions({}), IcpParams{}).empty());

@@ -16,6 +16,9 @@ void validate(const IcpParams& p) {
     throw std::invalid_argument("IcpParams.min_coverage must be in (0, 1], got " + std::to_string(p.min_coverage));
   if (!(p.min_iou > 0.0 && p.min_iou <= 1.0))
     throw std::invalid_argument("IcpParams.min_iou must be in (0, 1], got " + std::to_string(p.min_iou));
+  if (p.boundary_tolerance_px < 0 || p.boundary_tolerance_px > 50)
+    throw std::invalid_argument("IcpParams.boundary_tolerance_px must be in [0, 50], got " +
+                                std::to_string(p.boundary_tolerance_px));
 }
 
 namespace {
@@ -82,20 +85,31 @@ std::vector<LeafRecognition> recognise_leaves(const cv::Mat& truth_ids, const cv
     const common::Instance& in = predicted.instances[k];
     if (in.object_class != common::ObjectClass::kLeaf) continue;
     const cv::Mat region = region_of(in, size);
+    cv::Mat grown = region;  // shares the pixels only while there is no tolerance
+    if (params.boundary_tolerance_px > 0) {
+      grown = cv::Mat();
+      const int side = 2 * params.boundary_tolerance_px + 1;
+      cv::dilate(region, grown, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(side, side)));
+    }
     int area = 0;
-    std::map<int32_t, int> inter;
+    std::map<int32_t, int> inter, covered;
     for (int v = 0; v < size.height; ++v) {
       const auto* m = region.ptr<uint8_t>(v);
+      const auto* g = grown.ptr<uint8_t>(v);
       const auto* id = truth_ids.ptr<int32_t>(v);
       for (int u = 0; u < size.width; ++u) {
+        if (g[u] == 0) continue;
+        const bool counted = slot.count(id[u]) != 0;
+        if (counted) ++covered[id[u]];
         if (m[u] == 0) continue;
         ++area;
-        if (slot.count(id[u]) != 0) ++inter[id[u]];
+        if (counted) ++inter[id[u]];
       }
     }
-    for (const auto& [id, n] : inter) {
+    for (const auto& [id, c] : covered) {
       LeafRecognition& r = out[slot[id]];
-      const double coverage = static_cast<double>(n) / r.visible_px;
+      const int n = inter.count(id) != 0 ? inter.at(id) : 0;
+      const double coverage = static_cast<double>(c) / r.visible_px;
       const double iou = static_cast<double>(n) / static_cast<double>(area + r.visible_px - n);
       if (coverage >= 0.10) ++r.fragments;
       if (coverage > r.best_coverage) {

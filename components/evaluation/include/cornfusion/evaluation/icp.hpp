@@ -3,10 +3,12 @@
 //
 // Definition (docs/algorithms/evaluation.md). For one frame and one truth leaf L with |L| visible pixels
 // (|L| >= min_visible_px; smaller leaves are not counted):
-//   a predicted instance P "covers" L by  c(P, L) = |P ∩ L| / |L|;
+//   a predicted instance P "covers" L by  c(P, L) = |P⁺ ∩ L| / |L|, P⁺ = P dilated by boundary_tolerance_px (a
+//   mask boundary a pixel or two off — YOLO's mask resolution is 1/4 of the input — is not a miss, while a
+//   fragment gap or a missed part wider than twice the tolerance still is);
 //   L is recognised completely as one instance  iff  some predicted leaf instance P has
 //     c(P, L) >= min_coverage   (the instance holds almost all of the leaf: fragments fail), and
-//     |P ∩ L| / |P ∪ L| >= min_iou   (it is not a blob of several leaves, nor much larger than L).
+//     |P ∩ L| / |P ∪ L| >= min_iou   (it is not a blob of several leaves, nor much larger than L; undilated P).
 // P's region is the union of its filled contours (vertices rounded to pixels, as cv::fillPoly draws them),
 // or its mask where the instance carries one. Truth pixels are those whose instance id is L's id.
 //   ICP = (number of (frame, leaf) pairs recognised completely) / (number of (frame, leaf) pairs counted).
@@ -28,9 +30,11 @@ struct IcpParams {
   int min_visible_px = 300;     ///< a truth leaf with fewer visible pixels is not counted (too small to judge)
   double min_coverage = 0.80;   ///< of the truth leaf's pixels inside one predicted instance
   double min_iou = 0.50;        ///< of that instance with the truth leaf
+  int boundary_tolerance_px = 2;  ///< predictions are dilated by this for the coverage (0 = exact pixels)
 };
 
-/// @throws std::invalid_argument naming the field: min_visible_px < 1, coverage or IoU outside (0, 1].
+/// @throws std::invalid_argument naming the field: min_visible_px < 1, coverage or IoU outside (0, 1],
+///         boundary_tolerance_px outside [0, 50].
 void validate(const IcpParams& p);
 
 /// How one truth leaf was recognised in one frame.

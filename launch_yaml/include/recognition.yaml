@@ -1,0 +1,25 @@
+# The recognition stages (DESIGN §5 steps 3-6): segmentation -> mask post-processing -> equidistant expansion and
+# merge -> overlap check, in one process. Included by the evaluation launch files and the full pipeline.
+#   /camera/color/image_raw -> /segmentation/instances -> /leaves/postprocessed -> /leaves/merged -> /leaves/checked
+arguments:
+  seed: {default: "1", description: "error-model seed of the oracle segmenter"}
+  segmenter: {default: "oracle", description: "oracle (simulator truth + YOLO-like errors) or yolov8_onnx"}
+  merge_method: {default: "exact_offset", description: "circles (paper 2.2) or exact_offset (Clipper)"}
+
+processes:
+  - name: perception
+    use_sim_time: true
+    components:
+      - class: cornfusion::segmentation::Segmenter
+        name: segmentation
+        parameters:
+          backend: $(arg segmenter)
+          seed: $(arg seed)
+      - class: cornfusion::leaf_postprocess::MaskPostprocess
+        name: mask_postprocess
+      - class: cornfusion::leaf_postprocess::LeafMerge
+        name: leaf_merge
+        parameters:
+          method: $(arg merge_method)
+      - class: cornfusion::leaf_postprocess::OverlapCheck
+        name: overlap_check
