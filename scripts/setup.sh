@@ -27,7 +27,8 @@ if ((${#missing[@]})); then
   apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-# npm packages for the interop tests, installed into the build tree (never into the source tree).
+# npm packages for the interop tests, installed into the build tree (never into the source tree), without
+# running any package's install scripts (none is needed; protobufjs, under @mcap/support, has one).
 npm_src="$root/test/interop/npm"
 npm_dst="$build_dir/npm"
 if [[ -f "$npm_src/package-lock.json" ]]; then
@@ -35,6 +36,6 @@ if [[ -f "$npm_src/package-lock.json" ]]; then
   if ! cmp -s "$npm_src/package-lock.json" "$npm_dst/package-lock.json" || [[ ! -d "$npm_dst/node_modules" ]]; then
     echo "setup: installing npm packages for the interop tests into $npm_dst"
     cp "$npm_src/package.json" "$npm_src/package-lock.json" "$npm_dst/"
-    (cd "$npm_dst" && npm ci --no-audit --no-fund --loglevel=error)
+    (cd "$npm_dst" && npm ci --no-audit --no-fund --ignore-scripts --loglevel=error)
   fi
 fi

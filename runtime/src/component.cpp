@@ -97,6 +97,18 @@ void Component::make_subscription(const std::string& topic, const TypeInfo& type
   state_->subscriptions.push_back(s);
 }
 
+ErasedPublisher Component::publisher_erased(const std::string& topic, const TypeInfo& type, const Qos& qos) {
+  auto e = make_publisher(topic, type, qos);
+  return ErasedPublisher(e.first, e.second, &type);
+}
+
+void Component::subscribe_erased(const std::string& topic, const TypeInfo& type, const Qos& qos,
+                                 std::function<void(const std::shared_ptr<const void>&)> callback) {
+  make_subscription(topic, type, qos, std::move(callback));
+}
+
+std::vector<EndpointInfo> Component::graph_endpoints() const { return state_->graph->endpoints(); }
+
 void Component::create_timer(double period_s, std::function<void()> callback) {
   if (!(period_s > 0.0)) throw std::invalid_argument("timer period must be > 0 in " + name());
   auto t = std::make_shared<detail::TimerEntry>();

@@ -14,6 +14,21 @@ add_custom_command(
   COMMENT "Generating the message printers of corn topic echo"
   VERBATIM)
 
+# The generic message table (message_types.hpp: type info, ROS 2 .msg definition, CDR bytes per ROS
+# type name) for the recorder, the player and bridges, generated from idl/ with the same IDL parser.
+add_custom_command(
+  OUTPUT ${gen_dir}/message_types_gen.cpp
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${gen_dir}
+  COMMAND ${CORNFUSION_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/gen_message_types.py ${gen_dir}/message_types_gen
+          ${CORNFUSION_ALL_IDL}
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/gen_message_types.py ${CMAKE_CURRENT_SOURCE_DIR}/gen_message_yaml.py
+          ${CORNFUSION_ALL_IDL}
+  COMMENT "Generating the message type table (definitions, CDR)"
+  VERBATIM)
+add_library(cornfusion_message_types SHARED ${gen_dir}/message_types_gen.cpp)
+target_link_libraries(cornfusion_message_types PUBLIC cornfusion_msgs PRIVATE fastcdr cornfusion_warnings)
+install(TARGETS cornfusion_message_types LIBRARY DESTINATION lib)
+
 # Everything but main(), as a library: test_launcher tests the printers, the dot output and the
 # statistics directly.
 add_library(cornfusion_cli STATIC

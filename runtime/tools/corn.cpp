@@ -46,6 +46,15 @@ std::string usage(const std::string& command) {
       {"sim",
        "usage: corn sim render SCENARIO [--frame N] [--out DIR] [name:=value ...]\n"
        "  Renders a simulator scenario's camera frame N and LiDAR sweep to PNGs (corn sim --help).\n"},
+      {"record",
+       "usage: corn record [TOPIC ...] [--all] -o FILE.mcap [--compression zstd|lz4|none] [--duration S] [DDS]\n"
+       "  Records topics of the running graph into an MCAP file, ROS 2 profile (corn record --help).\n"},
+      {"play",
+       "usage: corn play FILE.mcap [--rate R] [--loop] [--topics TOPIC ...] [DDS]\n"
+       "  Republishes a recording with its timing and /clock (corn play --help).\n"},
+      {"bag",
+       "usage: corn bag info FILE.mcap\n"
+       "  Profile, topics, types, message counts, duration, chunk compression of an MCAP file.\n"},
   };
   if (const auto it = texts.find(command); it != texts.end()) return it->second;
   std::string all = "usage: corn COMMAND ...\n\ncommands:\n";

@@ -78,6 +78,7 @@ class Parser:
         self.tokens = tokens
         self.pos = 0
         self.structs = []  # (scope list, name, fields)
+        self.consts = []  # (scope list, IDL type words, name, value text): for the .msg text
 
     def error(self, message):
         line = self.tokens[min(self.pos, len(self.tokens) - 1)][1] if self.tokens else 0
@@ -141,8 +142,17 @@ class Parser:
             elif tok == "struct":
                 self.struct(scope)
             elif tok == "const":
-                while self.take() != ";":
-                    pass
+                self.take("const")
+                words = []
+                while self.peek(1) != "=":
+                    words.append(self.take())
+                name = self.ident()
+                self.take("=")
+                value = []
+                while self.peek() != ";":
+                    value.append(self.take())
+                self.take(";")
+                self.consts.append((scope, words, name, "".join(value)))
             else:
                 self.error("'%s' is not supported by gen_message_yaml.py (modules, structs and consts only)" % tok)
 
@@ -202,27 +212,29 @@ class Parser:
         for words, kind in MULTIWORD:
             if all(self.peek(i) == w for i, w in enumerate(words)):
                 self.pos += len(words)
-                return ("prim", kind)
+                return ("prim", kind, " ".join(words))
         tok = self.peek()
         if tok in ("string", "wstring"):
             self.take()
+            bound = None
             if self.peek() == "<":
                 self.take("<")
-                self.integer()
+                bound = self.integer()
                 self.take(">")
-            return ("string",)
+            return ("string", tok, bound)
         if tok == "sequence":
             self.take()
             self.take("<")
             inner = self.type_spec()
+            bound = None
             if self.peek() == ",":
                 self.take(",")
-                self.integer()
+                bound = self.integer()
             self.take(">")
-            return ("seq", inner)
+            return ("seq", inner, bound)
         if tok in PRIMITIVES:
             self.take()
-            return ("prim", PRIMITIVES[tok])
+            return ("prim", PRIMITIVES[tok], tok)
         if tok in ("map", "union", "enum", "bitset", "bitmask", "any", "fixed", "typedef"):
             self.error("'%s' is not supported by gen_message_yaml.py" % tok)
         return ("named", self.scoped_name(), self.path, self.tokens[self.pos - 1][1])
@@ -241,7 +253,7 @@ def resolve(structs):
                     return ("struct", candidate)
             raise IdlError("%s:%d: unknown type '%s'" % (path, line, "::".join(parts)))
         if t[0] in ("seq",):
-            return ("seq", fix(t[1], scope))
+            return ("seq", fix(t[1], scope)) + tuple(t[2:])
         if t[0] == "array":
             return ("array", fix(t[1], scope), t[2])
         return t

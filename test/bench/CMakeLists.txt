@@ -99,3 +99,12 @@ add_executable(bench_leaf_postprocess EXCLUDE_FROM_ALL bench_leaf_postprocess.cp
 target_link_libraries(bench_leaf_postprocess PRIVATE cornfusion_leaf_postprocess opencv_imgproc cornfusion_warnings)
 add_dependencies(benchmarks bench_leaf_postprocess)
 # ---- end leaf_postprocess ----
+
+# ---- recording ----
+# The recorder's write path (CDR + MCAP chunks, CRC, zstd / lz4 / none) for the default rig's sensor topics
+# vs a raw fwrite of the same bytes, MB/s in one run (docs/recording.md).
+add_executable(bench_recording EXCLUDE_FROM_ALL bench_recording.cpp)
+target_link_libraries(bench_recording PRIVATE cornfusion_recording cornfusion_message_types cornfusion_sim
+                      cornfusion_common cornfusion_msgs cornfusion_warnings)
+add_dependencies(benchmarks bench_recording)
+# ---- end recording ----

@@ -22,6 +22,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "cornfusion/runtime/clock.hpp"
 #include "cornfusion/runtime/logger.hpp"
@@ -97,6 +98,30 @@ class Publisher {
   const std::string* topic_ = nullptr;
 };
 
+/// Publishes messages of a type chosen at run time (recorder, player, bridges; see message_types.hpp).
+/// Copyable handle; cheap.
+class ErasedPublisher {
+ public:
+  ErasedPublisher() = default;
+  /// As Publisher<T>::publish. @pre valid(); `msg` points to an object of type(), never null.
+  void publish(std::shared_ptr<const void> msg) const { detail::publish(*endpoint_, std::move(msg)); }
+  bool valid() const noexcept { return endpoint_ != nullptr; }
+  std::size_t subscription_count() const { return detail::subscription_count(*endpoint_); }
+  const std::string& topic() const noexcept { return *topic_; }
+  /// @pre valid().
+  const TypeInfo& type() const noexcept { return *type_; }
+
+ private:
+  friend class Component;
+  ErasedPublisher(std::shared_ptr<detail::PublisherEndpoint> e, const std::string* topic, const TypeInfo* type)
+      : endpoint_(std::move(e)), topic_(topic), type_(type) {}
+  std::shared_ptr<detail::PublisherEndpoint> endpoint_;
+  const std::string* topic_ = nullptr;
+  const TypeInfo* type_ = nullptr;
+};
+
+struct EndpointInfo;  // container.hpp
+
 /// Base class of every component.
 class Component {
  public:
@@ -142,6 +167,17 @@ class Component {
                         cb(std::static_pointer_cast<const T>(m));
                       });
   }
+
+  /// publisher<T> and subscribe<T> for a type known at run time only (`type`, e.g. from
+  /// message_types()): messages are type-erased pointers to objects of that type. Same rules and
+  /// exceptions as the typed forms; safe to call from the component's own callbacks too.
+  ErasedPublisher publisher_erased(const std::string& topic, const TypeInfo& type, const Qos& qos = Qos::reliable());
+  void subscribe_erased(const std::string& topic, const TypeInfo& type, const Qos& qos,
+                        std::function<void(const std::shared_ptr<const void>&)> callback);
+
+  /// The endpoints of the graph this component is in: local ones and those discovered through DDS
+  /// (as Container::endpoints(); include container.hpp to use the result).
+  std::vector<EndpointInfo> graph_endpoints() const;
 
   /// Calls `callback` every `period_s` of the graph's clock (sim or wall), on this component's
   /// executor, in deadline order. @pre period_s > 0.
