@@ -108,3 +108,16 @@ target_link_libraries(bench_recording PRIVATE cornfusion_recording cornfusion_me
                       cornfusion_common cornfusion_msgs cornfusion_warnings)
 add_dependencies(benchmarks bench_recording)
 # ---- end recording ----
+
+# ---- projection ----
+# Projection + contour screening per frame on a real simulated frame (the sweep, 640x480 depth, the contours of
+# the 10 largest objects) and our Euclidean clustering vs pcl::EuclideanClusterExtraction on the same points
+# (same clusters checked, ratio).
+find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree search segmentation)
+find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
+add_executable(bench_projection EXCLUDE_FROM_ALL bench_projection.cpp)
+target_link_libraries(bench_projection PRIVATE cornfusion_projection cornfusion_sim opencv_calib3d opencv_imgproc
+                      ${PCL_LIBRARIES} cornfusion_warnings)
+target_include_directories(bench_projection SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+add_dependencies(benchmarks bench_projection)
+# ---- end projection ----

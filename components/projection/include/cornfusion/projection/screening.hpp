@@ -1,0 +1,119 @@
+// Contour screening (paper 2.3, DESIGN §5 step 7): per leaf / stalk instance, the LiDAR points whose
+// projection falls in one of its contours and the depth pixels in them (back-projected with the intrinsics),
+// each set then reduced to its main Euclidean cluster (euclidean_cluster.hpp) to drop what shows through
+// the contour: soil or plants behind, flying pixels at edges.
+//
+// Depth pixel (u, v) with depth z [m] (16UC1 millimetres or 32FC1 metres; 0 or outside
+// [depth_min_m, depth_max_m] = no measurement) -> p_C = z (x_n, y_n, 1), (x_n, y_n) = undistort(u, v).
+// Depth pixels are taken every depth_stride_px in u and v (on the pixel grid, not per contour).
+// Occlusion check (ours, not the paper's): a LiDAR point in a contour is kept only if the depth image agrees
+// at its pixel (|Z_C - z| <= lidar_occlusion_gate_m) or has no value there (lidar_keep_on_depth_hole). The check
+// needs a depth image with valid pixels: without one (missing, all zero) every LiDAR point in a contour stays.
+// A point in the contours of several instances belongs to each of them.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core/mat.hpp>
+
+#include "cornfusion/common/instances.hpp"
+#include "cornfusion/projection/camera_model.hpp"
+#include "cornfusion/projection/euclidean_cluster.hpp"
+#include "cornfusion/projection/projection.hpp"
+
+namespace cornfusion::projection {
+
+struct ScreeningParams {
+  double lidar_min_z_m = 0.05;             ///< LiDAR points with Z_C <= this are behind the camera [m]
+  double depth_min_m = 0.2;                ///< depth pixels nearer than this are no measurement [m]
+  double depth_max_m = 10.0;               ///< farther than this neither [m]
+  int depth_stride_px = 2;                 ///< every n-th depth pixel in u and v
+  /// Occlusion check of LiDAR points against the depth image (0 = off): a LiDAR point whose Z_C differs from
+  /// the depth under it by more than this is something the camera does not see there (the two sensors look
+  /// from 13 cm apart: parallax) and is dropped [m]. 0.08 m: 3.5 sigma of D435 (0.005 z^2) + LiDAR (1 cm) at 2 m.
+  double lidar_occlusion_gate_m = 0.08;
+  /// With the check: keep LiDAR points where the depth has no value. Off: on the simulator's field, the points on
+  /// depth holes (object edges, nearer than the D435's 0.3 m) are mostly something else (test_projection_sim).
+  bool lidar_keep_on_depth_hole = false;
+  bool cluster = true;                     ///< false: keep every point inside the contour
+  std::string main_cluster = "largest";    ///< largest | nearest (euclidean_cluster.hpp)
+  double lidar_cluster_tolerance_m = 0.05; ///< eq. 3 threshold r for LiDAR points [m] (rings 3.5 cm apart at 1 m)
+  double depth_cluster_tolerance_m = 0.02; ///< eq. 3 threshold r for depth points [m]
+  int lidar_min_points = 1;                ///< a main LiDAR cluster smaller than this: no LiDAR points
+  int depth_min_points = 10;               ///< a main depth cluster smaller than this: no depth points
+
+  template <typename B>
+  static void describe(B& p) {
+    p.field("lidar_min_z_m", &ScreeningParams::lidar_min_z_m, "LiDAR points nearer the camera plane are behind it [m]").range(0.0, 10.0);
+    p.field("depth_min_m", &ScreeningParams::depth_min_m, "nearest valid depth [m]").range(0.0, 100.0);
+    p.field("depth_max_m", &ScreeningParams::depth_max_m, "farthest valid depth [m]").greater_than(0.0).max(1000.0);
+    p.field("depth_stride_px", &ScreeningParams::depth_stride_px, "use every n-th depth pixel in u and v").range(1, 64);
+    p.field("lidar_occlusion_gate_m", &ScreeningParams::lidar_occlusion_gate_m,
+            "drop LiDAR points farther than this from the depth under them (0 = no check) [m]").range(0.0, 10.0);
+    p.field("lidar_keep_on_depth_hole", &ScreeningParams::lidar_keep_on_depth_hole,
+            "with the occlusion check: keep LiDAR points where the depth image has no value");
+    p.field("cluster", &ScreeningParams::cluster, "reduce each object's points to their main Euclidean cluster");
+    p.field("main_cluster", &ScreeningParams::main_cluster, "which cluster is the object's").choices({"largest", "nearest"});
+    p.field("lidar_cluster_tolerance_m", &ScreeningParams::lidar_cluster_tolerance_m,
+            "Euclidean clustering distance of LiDAR points [m]").greater_than(0.0).max(10.0);
+    p.field("depth_cluster_tolerance_m", &ScreeningParams::depth_cluster_tolerance_m,
+            "Euclidean clustering distance of depth points [m]").greater_than(0.0).max(10.0);
+    p.field("lidar_min_points", &ScreeningParams::lidar_min_points, "smallest main LiDAR cluster kept").range(1, 100000);
+    p.field("depth_min_points", &ScreeningParams::depth_min_points, "smallest main depth cluster kept").range(1, 10000000);
+    p.check("depth_max_m", [](const ScreeningParams& v) -> std::string {
+      return v.depth_max_m > v.depth_min_m ? "" : "must be > depth_min_m";
+    });
+  }
+};
+
+/// @throws ProjectionError kBadParameter naming the first field outside the ranges describe() declares.
+void validate(const ScreeningParams& params);
+
+/// Per-pixel normalised rays of a camera, computed once (undistortion is iterative).
+class DepthRays {
+ public:
+  explicit DepthRays(const CameraModel& camera);
+  const CameraModel& camera() const noexcept { return camera_; }
+  /// The normalised (x_n, y_n) of pixel (u, v). @pre 0 <= u < width, 0 <= v < height.
+  Eigen::Vector2f ray(int u, int v) const { return rays_[static_cast<std::size_t>(v) * width_ + static_cast<std::size_t>(u)]; }
+
+ private:
+  CameraModel camera_;
+  std::size_t width_ = 0;
+  std::vector<Eigen::Vector2f> rays_;
+};
+
+/// What screening found for one instance. Points in the camera optical frame [m].
+struct ObjectScreening {
+  uint32_t instance_id = 0;
+  common::ObjectClass object_class = common::ObjectClass::kUnknown;
+  std::vector<Eigen::Vector3f> lidar_points_m;  ///< the kept (main-cluster) LiDAR points
+  std::vector<Eigen::Vector3f> depth_points_m;  ///< the kept depth points
+  std::vector<uint32_t> lidar_source_index;     ///< index of each kept LiDAR point in the input cloud
+  std::size_t lidar_inside = 0;                 ///< LiDAR points in the contours, before the checks
+  std::size_t lidar_occluded = 0;               ///< dropped by the occlusion check (depth disagrees)
+  std::size_t lidar_on_depth_hole = 0;          ///< in the contours where the depth has no value
+  std::size_t depth_inside = 0;                 ///< valid depth points in the contours, before clustering
+  std::size_t lidar_clusters = 0;               ///< clusters found (0 without clustering)
+  std::size_t depth_clusters = 0;
+};
+
+struct ScreeningResult {
+  std::vector<ObjectScreening> objects;       ///< one per instance, in input order
+  std::size_t instances_without_contour = 0;  ///< instances with no contour (their objects are empty)
+  std::size_t depth_valid_pixels = 0;         ///< valid depth pixels on the stride grid, whole image
+};
+
+/// Screens the instances of one synchronised frame.
+/// @param lidar   project_points() of the scan into `rays.camera()` (may be empty: no LiDAR points)
+/// @param depth   CV_16UC1 [mm] or CV_32FC1 [m] of the camera's size, or empty (no depth points)
+/// @throws ProjectionError kDepthMismatch (size or type), kInstanceMismatch (instances of another image size),
+///         kBadParameter (validate(params)).
+ScreeningResult screen(const ImagePoints& lidar, const cv::Mat& depth, const DepthRays& rays,
+                       const common::InstanceSet& instances, const ScreeningParams& params);
+
+}  // namespace cornfusion::projection

@@ -1,0 +1,143 @@
+// Projection and screening on a real simulated frame (components/sim's Simulation, the default rig and drive
+// scenario): the simulator's own extrinsics (T_camera_optical_lidar as published on /tf_static) and
+// intrinsics, its LiDAR sweep and aligned depth, contours traced from its ground-truth instance image. The
+// simulator labels every LiDAR point with what it hit, so the screened points can be checked against the
+// truth: the projection puts co-visible points on the camera's object; clustering (the paper's step) raises the
+// share of screened points on their own object, the occlusion check (ours) raises it to almost all.
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <map>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "cornfusion/projection/camera_model.hpp"
+#include "cornfusion/projection/projection.hpp"
+#include "cornfusion/projection/screening.hpp"
+#include "cornfusion/sim/field.hpp"
+#include "cornfusion/sim/simulation.hpp"
+
+namespace {
+
+namespace cp = cornfusion::projection;
+namespace cc = cornfusion::common;
+namespace cs = cornfusion::sim;
+
+/// The leaves and stalks of the ground-truth instance image with at least `min_pixels`, as outer contours.
+cc::InstanceSet truth_instances(const cs::Simulation& sim, const cv::Mat& instance_id, int min_pixels) {
+  cc::InstanceSet set;
+  set.image_width = instance_id.cols;
+  set.image_height = instance_id.rows;
+  std::map<int32_t, int> pixels;
+  for (int y = 0; y < instance_id.rows; ++y) {
+    for (int x = 0; x < instance_id.cols; ++x) ++pixels[instance_id.at<int32_t>(y, x)];
+  }
+  for (const auto& [id, n] : pixels) {
+    const uint8_t cls = sim.instance_class(static_cast<uint32_t>(id));
+    if (id == 0 || n < min_pixels || (cls != cs::kClassLeaf && cls != cs::kClassStalk)) continue;
+    const cv::Mat mask = instance_id == id;
+    std::vector<std::vector<cv::Point>> contours;
+    cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+    cc::Instance in;
+    in.id = static_cast<uint32_t>(id);
+    in.object_class = static_cast<cc::ObjectClass>(cls);
+    for (const auto& c : contours) {
+      if (c.size() < 3) continue;
+      cc::Contour f;
+      for (const auto& p : c) f.emplace_back(static_cast<float>(p.x), static_cast<float>(p.y));
+      in.contours.push_back(std::move(f));
+    }
+    set.instances.push_back(std::move(in));
+  }
+  return set;
+}
+
+struct Precision {
+  std::size_t kept = 0, correct = 0, objects_with_points = 0;
+  double value() const { return kept ? static_cast<double>(correct) / static_cast<double>(kept) : 0.0; }
+};
+
+Precision lidar_precision(const cp::ScreeningResult& r, const cs::LidarScan& scan) {
+  Precision p;
+  for (const auto& o : r.objects) {
+    if (!o.lidar_source_index.empty()) ++p.objects_with_points;
+    for (uint32_t i : o.lidar_source_index) {
+      ++p.kept;
+      if (scan.instance_id[i] == o.instance_id) ++p.correct;
+    }
+  }
+  return p;
+}
+
+TEST(ProjectionOnTheSimulator, ScreenedLidarPointsBelongToTheirObjects) {
+  cs::SimulationParams sp;
+  sp.rows_per_side = 1;
+  sp.plants_per_row = 10;
+  sp.start_x_m = -0.3;
+  cs::Simulation sim(sp);
+  ASSERT_NE(sim.camera(), nullptr);
+  ASSERT_NE(sim.lidar(), nullptr);
+  // Camera frame 0 (t = 0) and LiDAR sweep 0 (stamped with its start, t = 0): the pair FusionSync makes.
+  const cs::CameraShot shot = sim.camera_frame(0);
+  const cs::LidarSweep sweep = sim.lidar_sweep(0);
+  const cs::PinholeIntrinsics& k = sim.camera()->intrinsics();
+  cc::CameraIntrinsics ci;
+  ci.width = static_cast<uint32_t>(k.width);
+  ci.height = static_cast<uint32_t>(k.height);
+  ci.fx_px = k.fx_px;
+  ci.fy_px = k.fy_px;
+  ci.cx_px = k.cx_px;
+  ci.cy_px = k.cy_px;
+  const cp::CameraModel cam = cp::make_camera_model(ci);
+  const cc::InstanceSet instances = truth_instances(sim, shot.frame.instance_id, 150);
+  ASSERT_GE(instances.instances.size(), 5u);
+
+  std::vector<Eigen::Vector3f> points;
+  for (std::size_t i = 0; i < sweep.scan.size(); ++i) points.emplace_back(sweep.scan.x_m[i], sweep.scan.y_m[i], sweep.scan.z_m[i]);
+  const cp::ImagePoints img = cp::project_points(points, sim.published_extrinsics().T_camera_optical_lidar, cam);
+  ASSERT_GT(img.pixels_px.size(), 500u);
+  // The projection agrees with the camera: of the in-view LiDAR points whose depth matches the camera's
+  // noise-free depth at their pixel (3 cm: 3 sigma of the LiDAR's 1 cm), those that hit the same object as
+  // the camera sees there. A wrong extrinsic or intrinsic convention would put them on other objects.
+  std::size_t covisible = 0, same = 0;
+  for (std::size_t j = 0; j < img.pixels_px.size(); ++j) {
+    const int u = static_cast<int>(std::lround(img.pixels_px[j].x())), v = static_cast<int>(std::lround(img.pixels_px[j].y()));
+    if (std::abs(img.points_camera_m[j].z() - shot.frame.true_depth_m.at<float>(v, u)) >= 0.03f) continue;
+    ++covisible;
+    same += static_cast<uint32_t>(shot.frame.instance_id.at<int32_t>(v, u)) == sweep.scan.instance_id[img.source_index[j]];
+  }
+  std::printf("in view %zu of %zu LiDAR points; co-visible %zu, on the camera's object %zu\n", img.pixels_px.size(),
+              points.size(), covisible, same);
+  ASSERT_GT(covisible, img.pixels_px.size() / 3);
+  EXPECT_GT(static_cast<double>(same) / static_cast<double>(covisible), 0.98);
+
+  // Screening: the share of kept LiDAR points that belong (truth) to the object whose contour kept them.
+  const cp::DepthRays rays(cam);
+  const auto run = [&](bool occlusion, bool cluster) {
+    cp::ScreeningParams q;
+    if (!occlusion) q.lidar_occlusion_gate_m = 0.0;
+    q.cluster = cluster;
+    return lidar_precision(cp::screen(img, shot.frame.depth_mm, rays, instances, q), sweep.scan);
+  };
+  const Precision contour_only = run(false, false), clustered = run(false, true), defaults = run(true, true);
+  for (const auto& [name, pr] : {std::pair<const char*, Precision>{"in the contours", contour_only},
+                                 {"+ Euclidean clustering (paper)", clustered},
+                                 {"+ occlusion check (defaults)", defaults}}) {
+    std::printf("%-32s %4zu points, %5.1f %% on their object, %zu objects with points\n", name, pr.kept,
+                100.0 * pr.value(), pr.objects_with_points);
+  }
+  ASSERT_GT(contour_only.kept, 300u);
+  EXPECT_GT(clustered.value(), contour_only.value());
+  EXPECT_GT(defaults.value(), 0.97);
+  EXPECT_GT(defaults.kept, 200u);
+  EXPECT_GT(defaults.objects_with_points, instances.instances.size() / 2);
+  // Depth points: most objects get some.
+  const auto r = cp::screen(img, shot.frame.depth_mm, rays, instances, cp::ScreeningParams{});
+  std::size_t with_depth = 0;
+  for (const auto& o : r.objects) with_depth += o.depth_points_m.empty() ? 0 : 1;
+  EXPECT_GT(with_depth, instances.instances.size() / 2);
+}
+
+}  // namespace
