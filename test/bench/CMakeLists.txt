@@ -69,16 +69,14 @@ target_compile_definitions(bench_segmentation PRIVATE
 add_dependencies(benchmarks bench_segmentation)
 # ---- end segmentation ----------------------------------------------------------------------------
 
-# ---- stalks ----
-# FILL-DBSCAN per frame (8 stalks x 2k points) against plain 3D DBSCAN, and our DBSCAN against
-# scikit-learn's (10k / 100k points) in the same run.
-add_executable(bench_stalks EXCLUDE_FROM_ALL bench_stalks.cpp)
-target_link_libraries(bench_stalks PRIVATE cornfusion_stalks cornfusion_warnings)
-target_include_directories(bench_stalks PRIVATE ${PROJECT_SOURCE_DIR}/test/stalks)
-target_compile_definitions(bench_stalks PRIVATE
-  BENCH_SKLEARN_SCRIPT="${PROJECT_SOURCE_DIR}/test/stalks/sklearn_dbscan.py")
-add_dependencies(benchmarks bench_stalks)
-# ---- end stalks ----
+# ---- recording ----
+# The recorder's write path (CDR + MCAP chunks, CRC, zstd / lz4 / none) for the default rig's sensor topics
+# vs a raw fwrite of the same bytes, MB/s in one run (docs/recording.md).
+add_executable(bench_recording EXCLUDE_FROM_ALL bench_recording.cpp)
+target_link_libraries(bench_recording PRIVATE cornfusion_recording cornfusion_message_types cornfusion_sim
+                      cornfusion_common cornfusion_msgs cornfusion_warnings)
+add_dependencies(benchmarks bench_recording)
+# ---- end recording ----
 
 # ---- fusion ----
 # Voxel-nearest downsampling and NDT registration, ours vs PCL on the small_gicp Velodyne pair
@@ -92,23 +90,6 @@ target_compile_definitions(bench_fusion PRIVATE
 add_dependencies(benchmarks bench_fusion)
 # ---- end fusion ----
 
-# ---- leaf_postprocess ----
-# Per-frame cost of MaskPostprocess, LeafMerge (circles vs exact offset, closing vs inflated) and
-# OverlapCheck with 20 instances; baseline: the corn_msgs round trip of the same instances.
-add_executable(bench_leaf_postprocess EXCLUDE_FROM_ALL bench_leaf_postprocess.cpp)
-target_link_libraries(bench_leaf_postprocess PRIVATE cornfusion_leaf_postprocess opencv_imgproc cornfusion_warnings)
-add_dependencies(benchmarks bench_leaf_postprocess)
-# ---- end leaf_postprocess ----
-
-# ---- recording ----
-# The recorder's write path (CDR + MCAP chunks, CRC, zstd / lz4 / none) for the default rig's sensor topics
-# vs a raw fwrite of the same bytes, MB/s in one run (docs/recording.md).
-add_executable(bench_recording EXCLUDE_FROM_ALL bench_recording.cpp)
-target_link_libraries(bench_recording PRIVATE cornfusion_recording cornfusion_message_types cornfusion_sim
-                      cornfusion_common cornfusion_msgs cornfusion_warnings)
-add_dependencies(benchmarks bench_recording)
-# ---- end recording ----
-
 # ---- projection ----
 # Projection + contour screening per frame on a real simulated frame (the sweep, 640x480 depth, the contours of
 # the 10 largest objects) and our Euclidean clustering vs pcl::EuclideanClusterExtraction on the same points
@@ -121,3 +102,22 @@ target_link_libraries(bench_projection PRIVATE cornfusion_projection cornfusion_
 target_include_directories(bench_projection SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 add_dependencies(benchmarks bench_projection)
 # ---- end projection ----
+
+# ---- stalks ----
+# FILL-DBSCAN per frame (8 stalks x 2k points) against plain 3D DBSCAN, and our DBSCAN against
+# scikit-learn's (10k / 100k points) in the same run.
+add_executable(bench_stalks EXCLUDE_FROM_ALL bench_stalks.cpp)
+target_link_libraries(bench_stalks PRIVATE cornfusion_stalks cornfusion_warnings)
+target_include_directories(bench_stalks PRIVATE ${PROJECT_SOURCE_DIR}/test/stalks)
+target_compile_definitions(bench_stalks PRIVATE
+  BENCH_SKLEARN_SCRIPT="${PROJECT_SOURCE_DIR}/test/stalks/sklearn_dbscan.py")
+add_dependencies(benchmarks bench_stalks)
+# ---- end stalks ----
+
+# ---- leaf_postprocess ----
+# Per-frame cost of MaskPostprocess, LeafMerge (circles vs exact offset, closing vs inflated) and
+# OverlapCheck with 20 instances; baseline: the corn_msgs round trip of the same instances.
+add_executable(bench_leaf_postprocess EXCLUDE_FROM_ALL bench_leaf_postprocess.cpp)
+target_link_libraries(bench_leaf_postprocess PRIVATE cornfusion_leaf_postprocess opencv_imgproc cornfusion_warnings)
+add_dependencies(benchmarks bench_leaf_postprocess)
+# ---- end leaf_postprocess ----
