@@ -7,7 +7,13 @@
 // Thread CPU time (CLOCK_THREAD_CPUTIME_ID), medians (and minima) over `rounds` x 12 poses along the
 // default trajectory. On a shared VM the steal time counts as the thread's CPU time: the minima are
 // closer to an idle machine, the medians are what the run gave; compare ratios within one run.
-// Usage: bench_sim_frame [rounds (default 3)]
+// Usage: bench_sim_frame [rounds (default 3)] [--leaf-points N] [--leaf-half-samples N] [--soil-cell M]
+//        [--stalk-sides N] [--rows-per-side N] [--edge-margin X]
+// The options are experiments, not the simulator's defaults: coarser meshes everywhere (FieldParams::
+// leaf_centreline_points, MeshParams::leaf_half_samples, FieldParams::soil_cell_m, MeshParams::stalk_sides;
+// an upper bound of what a level of detail in the camera raster could save), fewer rows (FieldParams::
+// rows_per_side) or the shadow map's edge_margin (ShadowMapParams: fewer fallback shadow rays, lower
+// agreement with the rays). See docs/simulator.md, "Speed".
 #include <time.h>
 
 #include <algorithm>
@@ -15,6 +21,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -80,22 +87,59 @@ cs::PinholeView view_of(const cs::RgbdCamera& cam, const Eigen::Isometry3d& T) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int rounds = argc > 1 ? std::max(1, std::atoi(argv[1])) : 3;
-  std::printf("bench_sim_frame: one thread, thread CPU time, medians (min) over %d x 12 poses\n", rounds);
+  int rounds = 3;
+  cs::FieldParams fp;
+  cs::MeshParams mp;
+  cs::EmbreeSceneOptions so;
+  so.build_threads = 1;
+  std::string variant;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const bool has_value = i + 1 < argc;
+    if (a == "--leaf-points" && has_value) {
+      fp.leaf_centreline_points = std::atoi(argv[++i]);
+    } else if (a == "--leaf-half-samples" && has_value) {
+      mp.leaf_half_samples = std::atoi(argv[++i]);
+    } else if (a == "--soil-cell" && has_value) {
+      fp.soil_cell_m = std::atof(argv[++i]);
+    } else if (a == "--stalk-sides" && has_value) {
+      mp.stalk_sides = std::atoi(argv[++i]);
+    } else if (a == "--rows-per-side" && has_value) {
+      fp.rows_per_side = std::atoi(argv[++i]);
+    } else if (a == "--edge-margin" && has_value) {
+      so.shadow_map.edge_margin = static_cast<float>(std::atof(argv[++i]));
+    } else if (!a.empty() && a[0] != '-') {
+      rounds = std::max(1, std::atoi(a.c_str()));
+      continue;
+    } else {
+      std::fprintf(stderr, "bench_sim_frame: unknown option '%s' (see the file comment)\n", a.c_str());
+      return 2;
+    }
+    variant += " " + a + " " + argv[i];
+  }
+  try {
+    cs::validate(fp);
+    cs::validate(mp);
+    if (!(so.shadow_map.edge_margin >= 0.0f && so.shadow_map.edge_margin <= 0.5f))
+      throw std::invalid_argument("--edge-margin must be in [0, 0.5]");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_sim_frame: %s\n", e.what());
+    return 2;
+  }
+  std::printf("bench_sim_frame: one thread, thread CPU time, medians (min) over %d x 12 poses%s%s\n", rounds,
+              variant.empty() ? "" : "; experiment:", variant.c_str());
   std::printf("machine: %s, load average %s\n", cpu_model().c_str(), load_average().c_str());
 
   double t0 = thread_cpu_ms();
-  const cs::Field field = cs::generate_field(cs::FieldParams{});
-  const std::vector<cs::TriangleMesh> meshes = cs::mesh_field(field);
+  const cs::Field field = cs::generate_field(fp);
+  const std::vector<cs::TriangleMesh> meshes = cs::mesh_field(field, mp);
   const double t1 = thread_cpu_ms();
-  cs::EmbreeSceneOptions so;
-  so.build_threads = 1;
   cs::EmbreeScene scene(meshes, so);
   const double t2 = thread_cpu_ms();
   const Eigen::Vector3f sun = cs::Illumination{}.sun_direction_world.normalized().cast<float>();
   scene.prepare_shadow_map(sun);
   const double t3 = thread_cpu_ms();
-  std::printf("default field: %zu geometries, %zu triangles; field + meshes %.0f ms, scene (BVH + raster) %.0f ms, "
+  std::printf("field: %zu geometries, %zu triangles; field + meshes %.0f ms, scene (BVH + raster) %.0f ms, "
               "sun shadow map (%.0f mm texels) %.0f ms\n",
               scene.geometry_count(), scene.triangle_count(), t1 - t0, t2 - t1, 1e3 * static_cast<double>(so.shadow_map.texel_m),
               t3 - t2);

@@ -20,5 +20,6 @@ add_dependencies(test_sim_component cornfusion_sim_components)
 # ---- the scenarios (cornfusion_sim + the shipped launch/config files) ----------------------------
 cornfusion_gtest(test_sim_scenarios SOURCES test_sim_scenarios.cpp
   DEPS cornfusion_sim cornfusion_runtime opencv_imgproc TIMEOUT 300)
-add_dependencies(test_sim_scenarios cornfusion_sim_components)
+# The scenario launch files also start SensorSummary (components/demo), which the test loads too.
+add_dependencies(test_sim_scenarios cornfusion_sim_components cornfusion_demo_components)
 # ---- end scenarios -------------------------------------------------------------------------------
