@@ -46,6 +46,7 @@ struct EvaluatorParams {
   int max_pending_frames = 30;
   int write_every_n_frames = 10;
   std::string ack_topic = "/eval/frame_done";
+  bool only_at_sites = false;
 
   static void describe(runtime::ParamBinder<EvaluatorParams>& p) {
     p.field("scenario", &EvaluatorParams::scenario, "scenario name printed in the report");
@@ -70,6 +71,8 @@ struct EvaluatorParams {
             "rewrite summary.json and report.md every this many evaluated frames").range(1, 1000000);
     p.field("ack_topic", &EvaluatorParams::ack_topic,
             "std_msgs/Header with each frame's stamp once it is scored or dropped (the simulator's lockstep_topic)");
+    p.field("only_at_sites", &EvaluatorParams::only_at_sites,
+            "score only frames taken at a measurement site (GroundTruth site != 0; field_row: the robot standing)");
     p.check("instance_labels", [](const EvaluatorParams& v) {
       return v.instance_labels.size() == v.instance_topics.size()
                  ? std::string()
@@ -188,6 +191,10 @@ class Evaluator : public runtime::Component {
       return;
     }
     const int site = static_cast<int>(f.truth->site()), step = static_cast<int>(f.truth->step());
+    if (p_.only_at_sites && site == 0) {
+      count("frames_between_sites");
+      return;
+    }
     const int group = p_.group_by == "none" ? 0 : p_.group_by == "site" ? site : p_.group_by == "step" ? step
                                                                                                  : (step != 0 ? step : site);
     if (p_.group_by == "auto" && result_.frames_evaluated == 0) result_.group_name = step != 0 ? "step" : "site";

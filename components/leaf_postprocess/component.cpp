@@ -163,11 +163,11 @@ class LeafMerge : public DepthPairedStage {
   explicit LeafMerge(const runtime::ComponentContext& ctx)
       : DepthPairedStage(ctx), p_(params<Params>()) {
     out_ = publisher<InstancesMsg>("/leaves/merged", runtime::Qos::reliable());
-    if (p_.radius_m > 0.0) {
+    if (p_.radius_m > 0.0 || p_.max_depth_step_m > 0.0) {  // metric radius or depth gate: paired with depth
       subscribe_paired("/leaves/postprocessed", p_.queue_size, [this](const InstancesMsg& i, const ImageMsg& d, const InfoMsg& c) {
         on_frame(i, &d, &c);
       });
-    } else {  // pixel radius: no depth needed
+    } else {  // pixel radius without the depth gate (the paper): no depth needed
       subscribe<InstancesMsg>("/leaves/postprocessed", runtime::Qos::sensor_data(),
                               [this](std::shared_ptr<const InstancesMsg> m) { on_frame(*m, nullptr, nullptr); });
     }
@@ -185,6 +185,7 @@ class LeafMerge : public DepthPairedStage {
       if (r.merged_leaves > 0) count("merged_leaves", r.merged_leaves);
       if (r.fragments_without_depth > 0) count("fragments_without_depth", r.fragments_without_depth);
       if (r.spacing_widened > 0) count("spacing_widened", r.spacing_widened);
+      if (r.links_refused_by_depth > 0) count("links_refused_by_depth", r.links_refused_by_depth);
       out_.publish(common::to_msg(r.instances, msg.header()));
       count("frames_out");
     });

@@ -48,6 +48,7 @@ struct SegmenterParams {
   double edge_on_width_px = OracleParams{}.edge_on_width_px;
   int saturation_level = OracleParams{}.saturation_level;
   double stalk_split_probability = OracleParams{}.stalk_split_probability;
+  double leaf_occlusion_split_probability = OracleParams{}.leaf_occlusion_split_probability;
   double boundary_jitter_px = OracleParams{}.boundary_jitter_px;
   double jitter_scale_px = OracleParams{}.jitter_scale_px;
   double min_area_px = OracleParams{}.min_area_px;
@@ -83,6 +84,9 @@ struct SegmenterParams {
     p.field("saturation_level", &P::saturation_level, "oracle: every channel >= this = saturated (256 = off)").range(1, 256);
     p.field("stalk_split_probability", &P::stalk_split_probability,
             "oracle: a stalk cut by leaves in front is found as one instance per piece").range(0.0, 1.0);
+    p.field("leaf_occlusion_split_probability", &P::leaf_occlusion_split_probability,
+            "oracle: an unfragmented leaf cut into pieces by something in front is found as one instance per piece")
+        .range(0.0, 1.0);
     p.field("boundary_jitter_px", &P::boundary_jitter_px, "oracle: standard deviation of the boundary displacement [px]")
         .range(0.0, 50.0);
     p.field("jitter_scale_px", &P::jitter_scale_px, "oracle: correlation length of the displacement [px]").greater_than(0.0).max(1000.0);
@@ -108,6 +112,7 @@ struct SegmenterParams {
     o.edge_on_width_px = edge_on_width_px;
     o.saturation_level = saturation_level;
     o.stalk_split_probability = stalk_split_probability;
+    o.leaf_occlusion_split_probability = leaf_occlusion_split_probability;
     o.boundary_jitter_px = boundary_jitter_px;
     o.jitter_scale_px = jitter_scale_px;
     o.min_area_px = min_area_px;

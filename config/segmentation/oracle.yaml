@@ -8,6 +8,7 @@ leaf_fragment_probability: 0.5    # a leaf with edge-on or saturated parts break
 edge_on_width_px: 5.0             # leaf parts narrower than this are edge-on [px]
 saturation_level: 250             # every channel >= this = saturated (256 = off)
 stalk_split_probability: 0.7      # a stalk cut by leaves in front is found as one instance per piece
+leaf_occlusion_split_probability: 0.3  # an unfragmented leaf cut by an occluder is found as one instance per piece
 boundary_jitter_px: 1.0           # standard deviation of the boundary displacement [px]
 jitter_scale_px: 8.0              # its correlation length [px]
 min_area_px: 20.0                 # pieces smaller are never found [px]

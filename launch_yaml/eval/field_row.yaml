@@ -9,13 +9,15 @@ arguments:
   out_dir: {default: "eval/field_row", description: "report folder"}
   segmenter: {default: "oracle", description: "segmentation backend: oracle or yolov8_onnx"}
   merge_method: {default: "exact_offset", description: "leaf expansion: circles (paper) or exact_offset"}
+  merge_radius_px: {default: "8", description: "leaf expansion radius [px]"}
 
 include:
   - file: ../include/simulator.yaml
     args: {scenario: field_row, seed: $(arg seed), free_running: $(arg free_running),
            duration_s: $(arg duration_s), lockstep_topic: /eval/frame_done}
   - file: ../include/recognition.yaml
-    args: {seed: $(arg seed), segmenter: $(arg segmenter), merge_method: $(arg merge_method)}
+    args: {seed: $(arg seed), segmenter: $(arg segmenter), merge_method: $(arg merge_method),
+           merge_radius_px: $(arg merge_radius_px)}
 
 processes:
   - name: evaluation
@@ -29,3 +31,4 @@ processes:
           instance_topics: [/segmentation/instances, /leaves/checked]
           instance_labels: [raw, post]
           group_by: site
+          only_at_sites: true

@@ -9,13 +9,15 @@ arguments:
   out_dir: {default: "eval/lab_leaf_curl", description: "report folder"}
   segmenter: {default: "oracle", description: "segmentation backend: oracle or yolov8_onnx"}
   merge_method: {default: "exact_offset", description: "leaf expansion: circles (paper) or exact_offset"}
+  merge_radius_px: {default: "8", description: "leaf expansion radius [px]"}
 
 include:
   - file: ../include/simulator.yaml
     args: {scenario: lab_leaf_curl, seed: $(arg seed), free_running: $(arg free_running),
            duration_s: $(arg duration_s), lockstep_topic: /eval/frame_done}
   - file: ../include/recognition.yaml
-    args: {seed: $(arg seed), segmenter: $(arg segmenter), merge_method: $(arg merge_method)}
+    args: {seed: $(arg seed), segmenter: $(arg segmenter), merge_method: $(arg merge_method),
+           merge_radius_px: $(arg merge_radius_px)}
 
 processes:
   - name: evaluation

@@ -5,6 +5,7 @@ arguments:
   seed: {default: "1", description: "error-model seed of the oracle segmenter"}
   segmenter: {default: "oracle", description: "oracle (simulator truth + YOLO-like errors) or yolov8_onnx"}
   merge_method: {default: "exact_offset", description: "circles (paper 2.2) or exact_offset (Clipper)"}
+  merge_radius_px: {default: "8", description: "expansion radius [px]"}
 
 processes:
   - name: perception
@@ -21,5 +22,6 @@ processes:
         name: leaf_merge
         parameters:
           method: $(arg merge_method)
+          radius_px: $(arg merge_radius_px)
       - class: cornfusion::leaf_postprocess::OverlapCheck
         name: overlap_check

@@ -135,8 +135,8 @@ class LeafPostprocessComponentTest : public ::testing::Test {
     container_->start();
   }
   void TearDown() override { container_->shutdown(false); }
-  /// Pixel radius: only OverlapCheck reads depth.
-  virtual ParamValues merge_parameters() const { return {{"radius_px", 10.0}}; }
+  /// Pixel radius without the depth gate (the paper): only OverlapCheck reads depth.
+  virtual ParamValues merge_parameters() const { return {{"radius_px", 10.0}, {"max_depth_step_m", 0.0}}; }
 
   void publish(const Frame& f, int64_t t, const std::string& depth_encoding = "16UC1", double fx = 600.0) {
     cv::Mat d = f.depth.depth_mm;
@@ -199,8 +199,26 @@ TEST_F(LeafPostprocessComponentTest, BadInputsAreCountedAndTheStagesKeepRunning)
 /// LeafMerge with the metric radius (600 px x 1 cm / 0.6 m = 10 px): it pairs depth and camera info too.
 class LeafPostprocessMetricComponentTest : public LeafPostprocessComponentTest {
  protected:
-  ParamValues merge_parameters() const override { return {{"radius_m", 0.01}}; }
+  ParamValues merge_parameters() const override { return {{"radius_m", 0.01}, {"max_depth_step_m", 0.0}}; }
 };
+
+/// LeafMerge with its depth gate (the default): it pairs depth too, and the leaf 30 cm behind is never linked.
+class LeafPostprocessDepthGateComponentTest : public LeafPostprocessComponentTest {
+ protected:
+  ParamValues merge_parameters() const override { return {{"radius_px", 10.0}}; }
+};
+
+TEST_F(LeafPostprocessDepthGateComponentTest, TheGateRefusesTheLinkAcrossTheDepthStep) {
+  publish(frame(), 1'000'000'000);
+  ASSERT_TRUE(Container::wait_for([&] { return sink_->got().size() == 1; }, std::chrono::seconds(20)));
+  const auto out = cornfusion::common::from_msg(*sink_->got().front());
+  ASSERT_EQ(out.instances.size(), 2u);
+  EXPECT_EQ(out.instances[0].fragment_ids, (std::vector<uint32_t>{1, 2}));  // the near leaf's fragments merge
+  EXPECT_EQ(out.instances[1].id, 5u);                                       // the far leaf stays itself
+  EXPECT_EQ(counter(*merge_, "merged_leaves"), 1u);
+  EXPECT_GE(counter(*merge_, "links_refused_by_depth"), 1u);
+  EXPECT_EQ(counter(*check_, "split_leaves"), 0u);  // nothing left for the overlap check to split
+}
 
 TEST_F(LeafPostprocessMetricComponentTest, MetricMergeSplitsAndCountsItsOwnDepthErrors) {
   Frame small = frame();

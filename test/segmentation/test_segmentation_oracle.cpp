@@ -32,6 +32,7 @@ seg::OracleParams perfect() {
   seg::OracleParams p;
   p.leaf_fragment_probability = 0.0;
   p.stalk_split_probability = 1.0;
+  p.leaf_occlusion_split_probability = 1.0;
   p.boundary_jitter_px = 0.0;
   p.min_area_px = 0.0;
   p.small_area_px = 0.0;
@@ -127,6 +128,29 @@ TEST(SegmentationOracle, ALeafInFrontSplitsAStalk) {
   EXPECT_EQ(stalk.box, cv::Rect(80, 5, 6, 110));
   EXPECT_EQ(stalk.contours.size(), 2u);
   EXPECT_EQ(cv::countNonZero(stalk.mask), 6 * 45 + 6 * 53);
+}
+
+TEST(SegmentationOracle, AStalkInFrontSplitsALeafOnlyWithTheOcclusionProbability) {
+  Frame f;
+  f.draw({20, 40, 100, 20}, 100, 1);  // a leaf
+  f.draw({65, 5, 8, 110}, 200, 2);    // a stalk in front of its middle
+  auto p = perfect();
+  auto leaves = [&](const seg::OracleResult& r) {
+    std::vector<const cornfusion::common::Instance*> l;
+    for (const auto& in : r.set.instances) {
+      if (in.object_class == ObjectClass::kLeaf) l.push_back(&in);
+    }
+    return l;
+  };
+  p.leaf_occlusion_split_probability = 1.0;
+  EXPECT_EQ(leaves(seg::oracle_segment(f.ids, f.cls, f.rgb, p, 1, 0)).size(), 2u);
+  p.leaf_occlusion_split_probability = 0.0;  // one instance, both visible parts as its contours
+  const auto r = seg::oracle_segment(f.ids, f.cls, f.rgb, p, 1, 0);
+  const auto l = leaves(r);
+  ASSERT_EQ(l.size(), 1u);
+  EXPECT_EQ(l[0]->contours.size(), 2u);
+  EXPECT_EQ(l[0]->box, cv::Rect(20, 40, 100, 20));
+  EXPECT_EQ(r.fragmented, 0u);
 }
 
 TEST(SegmentationOracle, SmallPiecesAndRandomMissesAreDropped) {

@@ -1,6 +1,7 @@
 #include "cornfusion/leaf_postprocess/leaf_merge.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 #include <stdexcept>
 
@@ -79,14 +80,53 @@ ExpansionOptions expansion_options(const LeafMergeParams& p, double radius_px) {
   return o;
 }
 
+namespace {
+
+/// Median valid depth [m] of `a`'s pixels within `reach_px` of `b`'s pixels (-1 with fewer than 5 samples).
+double depth_near(const detail::PlacedMask& a, const detail::PlacedMask& b, double reach_px, const DepthFrame& depth,
+                  double min_m, double max_m) {
+  const int reach = static_cast<int>(std::ceil(reach_px));
+  const cv::Rect ra(a.origin, a.mask.size()), rb(b.origin, b.mask.size());
+  const cv::Rect near_b(rb.x - reach, rb.y - reach, rb.width + 2 * reach, rb.height + 2 * reach);
+  const cv::Rect roi = ra & near_b & cv::Rect(0, 0, depth.depth_mm.cols, depth.depth_mm.rows);
+  if (roi.area() <= 0) return -1.0;
+  // b's pixels dilated by the reach, in roi coordinates.
+  cv::Mat bm = cv::Mat::zeros(roi.size(), CV_8UC1);
+  const cv::Rect rb_roi = rb & cv::Rect(roi.x - reach, roi.y - reach, roi.width + 2 * reach, roi.height + 2 * reach);
+  cv::Mat big = cv::Mat::zeros(roi.height + 2 * reach, roi.width + 2 * reach, CV_8UC1);
+  if (rb_roi.area() > 0) {
+    b.mask(cv::Rect(rb_roi.x - rb.x, rb_roi.y - rb.y, rb_roi.width, rb_roi.height))
+        .copyTo(big(cv::Rect(rb_roi.x - roi.x + reach, rb_roi.y - roi.y + reach, rb_roi.width, rb_roi.height)));
+  }
+  if (reach > 0) {
+    cv::dilate(big, big, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * reach + 1, 2 * reach + 1)));
+  }
+  big(cv::Rect(reach, reach, roi.width, roi.height)).copyTo(bm);
+  std::vector<double> z;
+  for (int v = 0; v < roi.height; ++v) {
+    const uint8_t* am = a.mask.ptr<uint8_t>(roi.y - ra.y + v) + (roi.x - ra.x);
+    const uint8_t* near = bm.ptr<uint8_t>(v);
+    const uint16_t* d = depth.depth_mm.ptr<uint16_t>(roi.y + v) + roi.x;
+    for (int u = 0; u < roi.width; ++u) {
+      if (am[u] == 0 || near[u] == 0 || d[u] == 0) continue;
+      const double m = d[u] * 1e-3;
+      if (m >= min_m && m <= max_m) z.push_back(m);
+    }
+  }
+  if (z.size() < 5) return -1.0;
+  std::nth_element(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(z.size() / 2), z.end());
+  return z[z.size() / 2];
+}
+
+}  // namespace
+
 LeafMergeResult merge_leaves(const InstanceSet& in, const LeafMergeParams& p, const DepthFrame* depth) {
   validate(p);
   detail::check_image_size(in);
   const bool metric = p.radius_m > 0.0;
-  if (metric) {
-    if (depth == nullptr) throw std::invalid_argument("merge_leaves: radius_m > 0 needs a depth frame");
-    validate(*depth, in.image_width, in.image_height);
-  }
+  if (metric && depth == nullptr) throw std::invalid_argument("merge_leaves: radius_m > 0 needs a depth frame");
+  if (depth != nullptr) validate(*depth, in.image_width, in.image_height);
+  const bool gate = p.max_depth_step_m > 0.0 && depth != nullptr;
   const bool inflated = p.outline == "inflated";
   const cv::Size image(in.image_width, in.image_height);
   const std::size_t n = in.instances.size();
@@ -133,7 +173,17 @@ LeafMergeResult merge_leaves(const InstanceSet& in, const LeafMergeParams& p, co
     if (!leaf[i]) continue;
     for (std::size_t j = i + 1; j < n; ++j) {
       if (!leaf[j] || uf.find(i) == uf.find(j) || !boxes_touch(box[i], box[j])) continue;
-      if (area_px2(intersect(expanded[i], expanded[j])) > p.min_overlap_px2) uf.unite(i, j);
+      if (!(area_px2(intersect(expanded[i], expanded[j])) > p.min_overlap_px2)) continue;
+      if (gate && !pixels[i].mask.empty() && !pixels[j].mask.empty()) {
+        const double reach = result.radius_px[i] + result.radius_px[j];
+        const double zi = depth_near(pixels[i], pixels[j], reach, *depth, p.min_depth_m, p.max_depth_m);
+        const double zj = depth_near(pixels[j], pixels[i], reach, *depth, p.min_depth_m, p.max_depth_m);
+        if (zi > 0.0 && zj > 0.0 && std::abs(zi - zj) > p.max_depth_step_m) {
+          ++result.links_refused_by_depth;
+          continue;
+        }
+      }
+      uf.unite(i, j);
     }
   }
   std::vector<std::vector<std::size_t>> members(n);

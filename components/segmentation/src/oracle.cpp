@@ -128,6 +128,7 @@ OracleResult oracle_segment(const cv::Mat& ids, const cv::Mat& cls, const cv::Ma
     cv::compare(ids(region), static_cast<double>(truth_id), mask, cv::CMP_EQ);
 
     // 1. Leaf fragmentation at edge-on (thin) and saturated parts.
+    bool fragmented = false;
     if (leaf && u01(rng) < p.leaf_fragment_probability) {
       cv::Mat cut = cv::Mat::zeros(mask.size(), CV_8UC1);
       // An opening with a disc of k px (odd, so that it is symmetric) removes the parts narrower than k.
@@ -143,6 +144,7 @@ OracleResult oracle_segment(const cv::Mat& ids, const cv::Mat& cls, const cv::Ma
         cv::inRange(rgb(region), cv::Scalar(s, s, s), cv::Scalar(255, 255, 255), sat);
         cut |= sat & mask;
       }
+      fragmented = cv::countNonZero(cut) > 0;
       mask &= ~cut;
     }
     // 2. Boundary jitter.
@@ -175,7 +177,8 @@ OracleResult oracle_segment(const cv::Mat& ids, const cv::Mat& cls, const cv::Ma
     }
     if (found.empty()) continue;
     std::vector<std::vector<int>> groups;
-    const bool split = leaf || found.size() == 1 || u01(rng) < p.stalk_split_probability;
+    const bool split = (leaf && fragmented) || found.size() == 1 ||
+                       u01(rng) < (leaf ? p.leaf_occlusion_split_probability : p.stalk_split_probability);
     if (split) {
       for (int i : found) groups.push_back({i});
     } else {

@@ -2,7 +2,12 @@
 //
 // Every leaf instance (a fragment) is expanded by r (region.hpp: the paper's circles or the exact
 // offset). Two fragments whose expanded regions overlap (intersection area > min_overlap_px2) are
-// linked; the connected components (union-find) are the merged leaves. The outline of a merged leaf:
+// linked — unless max_depth_step_m > 0 and the depth says otherwise: where the two fragments come close
+// (each one's pixels within r_i + r_j of the other), the median depths of the two sides must differ by at
+// most max_depth_step_m (a leaf's two fragments are continuous in depth across the gap; a leaf and the one
+// in front of or behind it are not, and without the gate every touching leaf of a dense canopy chains into
+// one blob). Sides with fewer than 5 valid depth pixels give no evidence: linked, as in the paper. The
+// connected components (union-find) are the merged leaves. The outline of a merged leaf:
 //   closing   fragments ∪ shrink(⋃ expand(fragment_i, r_c), r_c): gaps narrower than 2 r_c are filled,
 //             the outline is not inflated (default; r_c = the largest radius of the cluster)
 //   inflated  ⋃ expand(fragment_i, r_i): the expanded outline of paper Fig. 4 (then single leaves are
@@ -49,6 +54,7 @@ struct LeafMergeParams {
   double arc_tolerance_px = 0.1;        ///< largest sagitta of a polygonised arc [px]
   int max_circles_per_fragment = 20000; ///< circles: cap per contour (spacing widened, counted)
   double min_overlap_px2 = 0.0;         ///< expanded regions overlap if their intersection is larger [px^2]
+  double max_depth_step_m = 0.05;       ///< > 0: no link across a larger depth step at the contact (0 = the paper)
   int queue_size = 30;                  ///< component: messages per input awaiting partners (stamp pairing)
 
   template <typename B>
@@ -81,8 +87,11 @@ struct LeafMergeParams {
         .range(1, 10000000);
     p.field("min_overlap_px2", &P::min_overlap_px2, "expanded contours overlap if they share more than this [px^2]")
         .range(0.0, 1e9);
+    p.field("max_depth_step_m", &P::max_depth_step_m,
+            "no link where the two fragments' depths near their contact differ by more [m] (needs depth; 0 = off, the paper)")
+        .range(0.0, 10.0);
     p.field("queue_size", &P::queue_size,
-            "metric radius: messages per input kept while waiting for the other inputs of the same stamp")
+            "depth-paired mode (metric radius or depth gate): messages per input kept while waiting for the other inputs of the same stamp")
         .range(1, 1000);
   }
 };
@@ -96,6 +105,7 @@ struct LeafMergeResult {
   std::size_t merged_leaves = 0;               ///< output leaves made of >= 2 fragments
   std::size_t fragments_without_depth = 0;     ///< metric radius: fell back to radius_px
   std::size_t spacing_widened = 0;             ///< circles: contours whose spacing max_circles widened
+  std::size_t links_refused_by_depth = 0;      ///< overlapping pairs not linked: a depth step at their contact
   std::vector<double> radius_px;               ///< per input instance (0 for non-leaves)
 };
 

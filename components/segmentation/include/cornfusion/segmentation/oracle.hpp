@@ -9,9 +9,10 @@
 //      channel >= saturation_level) are cut out, which breaks the leaf where they cross it;
 //   2. boundary jitter: the mask's boundary moves by a smooth random field of standard deviation
 //      boundary_jitter_px and correlation length jitter_scale_px (islands it makes beside the object go);
-//   3. pieces: the connected pieces of what is left; a leaf's pieces are separate instances; a stalk's
-//      (cut by leaves in front of it) are separate with stalk_split_probability, else one instance with one
-//      contour per piece;
+//   3. pieces: the connected pieces of what is left; a fragmented leaf's pieces are separate instances; an
+//      unfragmented leaf seen in several pieces (something in front of it) and a stalk (cut by leaves in front
+//      of it) are one instance per piece with leaf_occlusion_split_probability / stalk_split_probability, else
+//      one instance with one contour per piece (a YOLO mask is per object, not per visible part);
 //   4. misses: pieces below min_area_px are never found, below small_area_px with small_miss_probability,
 //      any with miss_probability;
 //   5. class confusion: leaf <-> stalk with class_confusion_probability;
@@ -34,6 +35,7 @@ struct OracleParams {
   double edge_on_width_px = 5.0;            ///< leaf parts narrower than this (odd) are "edge-on" [px]
   int saturation_level = 250;               ///< a pixel with every channel >= this is saturated (256 = off)
   double stalk_split_probability = 0.7;     ///< a stalk cut into pieces by leaves is found as one per piece
+  double leaf_occlusion_split_probability = 0.3;  ///< an unfragmented leaf cut by an occluder: one per piece
   double boundary_jitter_px = 1.0;          ///< standard deviation of the boundary displacement [px]
   double jitter_scale_px = 8.0;             ///< correlation length of the displacement [px]
   double min_area_px = 20.0;                ///< pieces smaller than this are never found [px]

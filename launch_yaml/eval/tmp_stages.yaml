@@ -1,0 +1,34 @@
+# Evaluation: leaf ICP in the field (paper 3.1 and 3.4: 10 sites 40 cm apart, ~8 plants ahead in view).
+# The simulator (free-running, in lockstep with the Evaluator) feeds the recognition stages; the Evaluator scores
+# the segmenter's raw instances and the post-processed leaves per site against the truth.
+#   corn eval field_row [segmenter:=oracle|yolov8_onnx] [merge_method:=circles|exact_offset] [seed:=2]
+arguments:
+  seed: {default: "1", description: "field, sensor-noise and error-model seed"}
+  free_running: {default: "true", description: "run sim time as fast as the graph computes"}
+  duration_s: {default: "0", description: "sim seconds to run (0 = the whole protocol)"}
+  out_dir: {default: "eval/field_row", description: "report folder"}
+  segmenter: {default: "oracle", description: "segmentation backend: oracle or yolov8_onnx"}
+  merge_method: {default: "exact_offset", description: "leaf expansion: circles (paper) or exact_offset"}
+  merge_radius_px: {default: "8", description: "leaf expansion radius [px]"}
+
+include:
+  - file: ../include/simulator.yaml
+    args: {scenario: field_row, seed: $(arg seed), free_running: $(arg free_running),
+           duration_s: $(arg duration_s), lockstep_topic: /eval/frame_done}
+  - file: ../include/recognition.yaml
+    args: {seed: $(arg seed), segmenter: $(arg segmenter), merge_method: $(arg merge_method),
+           merge_radius_px: $(arg merge_radius_px)}
+
+processes:
+  - name: evaluation
+    use_sim_time: true
+    components:
+      - class: cornfusion::evaluation::Evaluator
+        name: evaluator
+        parameters:
+          scenario: field_row
+          out_dir: $(arg out_dir)
+          instance_topics: [/segmentation/instances, /leaves/postprocessed, /leaves/merged, /leaves/checked]
+          instance_labels: [raw, mask, merged, checked]
+          group_by: site
+          only_at_sites: true
