@@ -4,6 +4,7 @@
 arguments:
   seed: {default: "1", description: "error-model seed of the oracle segmenter"}
   segmenter: {default: "oracle", description: "oracle (simulator truth + YOLO-like errors) or yolov8_onnx"}
+  segmentation_params: {default: "config/segmentation/oracle.yaml", description: "the segmenter's parameter file"}
   merge_method: {default: "exact_offset", description: "circles (paper 2.2) or exact_offset (Clipper)"}
   merge_radius_px: {default: "8", description: "expansion radius [px]"}
 
@@ -13,6 +14,7 @@ processes:
     components:
       - class: cornfusion::segmentation::Segmenter
         name: segmentation
+        parameter_files: [$(arg segmentation_params)]
         parameters:
           backend: $(arg segmenter)
           seed: $(arg seed)

@@ -119,11 +119,12 @@ std::optional<std::pair<std::string, std::string>> ParameterSchema::first_failur
 }
 
 namespace {
-std::string constraints(const ParamDescriptor& p) {
+/// Range and choices; `separator` between choices (" | " in text, ", " in Markdown tables, where | splits cells).
+std::string constraints(const ParamDescriptor& p, const char* separator = " | ") {
   std::string c;
   if (p.min || p.max) c = interval(p);
   if (!p.choices.empty()) {
-    for (const auto& ch : p.choices) c += (c.empty() ? "" : " | ") + ch;
+    for (const auto& ch : p.choices) c += (c.empty() ? "" : separator) + ch;
   }
   return c;
 }
@@ -145,7 +146,7 @@ std::string ParameterSchema::to_markdown() const {
   std::string out = "| parameter | type | default | allowed | description |\n|---|---|---|---|---|\n";
   for (const auto& p : params_) {
     out += "| `" + p.name + "` | " + runtime::to_string(p.type) + " | `" + runtime::to_string(p.default_value) + "` | " +
-           constraints(p) + " | " + p.description + " |\n";
+           constraints(p, ", ") + " | " + p.description + " |\n";
   }
   return out;
 }

@@ -302,6 +302,8 @@ TEST(Parameters, SchemaListsDeclarationsWithDefaults) {
       << s.to_text();
   EXPECT_NE(s.to_markdown().find("| `rate_hz` | double | `10` | [0.1, 100] | rate [Hz] |"), std::string::npos)
       << s.to_markdown();
+  // Choices in a Markdown table are separated by commas: a | would start a new cell.
+  EXPECT_NE(s.to_markdown().find("| fused, lidar, depth | which"), std::string::npos) << s.to_markdown();
 }
 
 TEST(Parameters, BuildAppliesValuesAndRejectsBadOnes) {
