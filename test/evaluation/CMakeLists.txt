@@ -10,3 +10,9 @@ cornfusion_gtest(test_evaluator_component SOURCES test_evaluator_component.cpp
   DEPS cornfusion_runtime cornfusion_common cornfusion_msgs nlohmann_json::nlohmann_json opencv_core)
 add_dependencies(test_evaluator_component cornfusion_evaluation_components)
 # ---- end Evaluator component --------------------------------------------------------------------
+
+# ---- corn eval (corn-eval + the shipped launch_yaml/eval files) ---------------------------------
+cornfusion_gtest(test_corn_eval SOURCES test_corn_eval.cpp DEPS nlohmann_json::nlohmann_json TIMEOUT 300)
+add_dependencies(test_corn_eval corn corn-eval cornfusion_evaluation_components cornfusion_sim_components
+  cornfusion_segmentation_components cornfusion_leaf_postprocess_components)
+# ---- end corn eval --------------------------------------------------------------------------------

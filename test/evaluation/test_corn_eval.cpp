@@ -1,0 +1,59 @@
+// corn eval end to end: the shipped evaluation launch files run (simulator -> recognition stages -> Evaluator,
+// in one process, lockstep) for a few frames and write a report of the documented structure. No figures are
+// asserted: accuracy is judged from the reports (docs/results.md).
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace {
+
+std::string read(const std::filesystem::path& p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+class CornEval : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(CornEval, RunsAFewFramesAndWritesTheReport) {
+  const std::string scenario = GetParam();
+  const auto out = std::filesystem::temp_directory_path() / ("cornfusion_corn_eval_" + scenario);
+  std::filesystem::remove_all(out);
+  // From the source tree (launch_yaml/eval/ and config/ are found from the working directory).
+  const std::string cmd = "cd " + std::string(CORNFUSION_SOURCE_DIR) + " && " + std::string(CORNFUSION_BINARY_DIR) +
+                          "/bin/corn eval " + scenario + " --frames 4 --out " + out.string() + " > " + out.string() +
+                          ".log 2>&1";
+  std::filesystem::create_directories(out.parent_path());
+  const int rc = std::system(cmd.c_str());
+  ASSERT_EQ(rc, 0) << cmd << "\n" << read(out.string() + ".log");
+  const auto summary = nlohmann::json::parse(read(out / "summary.json"));
+  EXPECT_EQ(summary["scenario"], scenario);
+  EXPECT_GE(summary["frames_evaluated"].get<int>(), 4);
+  for (const char* key : {"icp_raw_pct", "icp_post_pct"}) {
+    ASSERT_TRUE(summary.contains(key)) << key;
+    // A number when leaves were counted, null otherwise (e.g. field_row's first frames are between sites).
+    EXPECT_TRUE(summary[key].is_number() || summary[key].is_null()) << key;
+  }
+  EXPECT_TRUE(summary["paper"].contains("icp_lab_pct"));
+  const std::string csv = read(out / "icp_frames.csv");
+  EXPECT_EQ(csv.rfind("stamp_ns,site,step,series,truth_id,visible_px,coverage,iou,fragments,complete\n", 0), 0u);
+  const std::string md = read(out / "report.md");
+  EXPECT_NE(md.find("# Evaluation: " + scenario), std::string::npos) << md;
+  EXPECT_NE(md.find("| **all** |"), std::string::npos) << md;
+  // The report printed at the end is the final one.
+  EXPECT_NE(read(out.string() + ".log").find("# Evaluation: " + scenario), std::string::npos);
+  std::filesystem::remove_all(out);
+  std::filesystem::remove(out.string() + ".log");
+}
+
+INSTANTIATE_TEST_SUITE_P(Shipped, CornEval, ::testing::Values("lab_leaf_curl", "field_row"));
+
+}  // namespace
