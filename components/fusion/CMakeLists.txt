@@ -12,4 +12,6 @@ cornfusion_library(cornfusion_fusion
 # GCC 12 reports a false maybe-uninitialized inside Eigen's JacobiSVD as PCL's NDT template
 # (instantiated in this file) uses it; the warning is about PCL's / Eigen's code, not ours.
 set_source_files_properties(src/pcl_ndt.cpp PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized")
+# The parameter validator (header-only, cornfusion/common/param_validator.hpp); nothing of common is linked.
+target_include_directories(cornfusion_fusion PRIVATE ${PROJECT_SOURCE_DIR}/components/common/include)
 # ---- end fusion algorithms -----------------------------------------------------------------------

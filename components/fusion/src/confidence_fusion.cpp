@@ -6,11 +6,11 @@
 #include <Eigen/Geometry>
 
 #include "cornfusion/fusion/pose6.hpp"
-#include "param_validator.hpp"
+#include "cornfusion/common/param_validator.hpp"
 
 namespace cornfusion::fusion {
 
-void validate(const FusionWeightsParams& params) { detail::validate_params(params, "FusionWeightsParams"); }
+void validate(const FusionWeightsParams& params) { common::validate_params(params, "FusionWeightsParams"); }
 
 const char* to_string(FusionCase c) noexcept {
   switch (c) {

@@ -4,11 +4,11 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "param_validator.hpp"
+#include "cornfusion/common/param_validator.hpp"
 
 namespace cornfusion::fusion {
 
-void validate(const GyroIntegrationParams& params) { detail::validate_params(params, "GyroIntegrationParams"); }
+void validate(const GyroIntegrationParams& params) { common::validate_params(params, "GyroIntegrationParams"); }
 
 const char* to_string(GyroStatus status) noexcept {
   switch (status) {

@@ -12,12 +12,12 @@
 #include <Eigen/Eigenvalues>
 
 #include "cornfusion/fusion/pcl_ndt.hpp"
-#include "param_validator.hpp"
+#include "cornfusion/common/param_validator.hpp"
 #include "voxel_key.hpp"
 
 namespace cornfusion::fusion {
 
-void validate(const RegistrationParams& params) { detail::validate_params(params, "RegistrationParams"); }
+void validate(const RegistrationParams& params) { common::validate_params(params, "RegistrationParams"); }
 
 const char* to_string(RegistrationStatus status) noexcept {
   switch (status) {

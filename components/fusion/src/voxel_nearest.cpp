@@ -7,12 +7,12 @@
 #include <unordered_map>
 #include <utility>
 
-#include "param_validator.hpp"
+#include "cornfusion/common/param_validator.hpp"
 #include "voxel_key.hpp"
 
 namespace cornfusion::fusion {
 
-void validate(const VoxelNearestParams& params) { detail::validate_params(params, "VoxelNearestParams"); }
+void validate(const VoxelNearestParams& params) { common::validate_params(params, "VoxelNearestParams"); }
 
 namespace {
 

@@ -8,7 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "cornfusion/leaf_postprocess/error.hpp"
-#include "param_validator.hpp"
+#include "cornfusion/common/param_validator.hpp"
 #include "raster.hpp"
 
 namespace cornfusion::leaf_postprocess {
@@ -68,7 +68,7 @@ std::vector<Contour> geometry_of(const common::Instance& in, const detail::Place
 
 }  // namespace
 
-void validate(const LeafMergeParams& params) { detail::validate_params(params, "LeafMergeParams"); }
+void validate(const LeafMergeParams& params) { common::validate_params(params, "LeafMergeParams"); }
 
 ExpansionOptions expansion_options(const LeafMergeParams& p, double radius_px) {
   ExpansionOptions o;

@@ -6,12 +6,12 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "param_validator.hpp"
+#include "cornfusion/common/param_validator.hpp"
 #include "raster.hpp"
 
 namespace cornfusion::leaf_postprocess {
 
-void validate(const MaskPostprocessParams& params) { detail::validate_params(params, "MaskPostprocessParams"); }
+void validate(const MaskPostprocessParams& params) { common::validate_params(params, "MaskPostprocessParams"); }
 
 PolygonFit fit_polygon(const Contour& contour, int max_edges) {
   if (max_edges < 3) throw std::invalid_argument("fit_polygon: max_edges must be >= 3");

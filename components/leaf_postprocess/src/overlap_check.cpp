@@ -7,7 +7,7 @@
 
 #include "cornfusion/leaf_postprocess/euclidean_cluster.hpp"
 #include "cornfusion/leaf_postprocess/leaf_merge.hpp"
-#include "param_validator.hpp"
+#include "cornfusion/common/param_validator.hpp"
 #include "raster.hpp"
 
 namespace cornfusion::leaf_postprocess {
@@ -83,7 +83,7 @@ common::Instance make_leaf(const common::Instance& in, const std::vector<uint8_t
 
 }  // namespace
 
-void validate(const OverlapCheckParams& params) { detail::validate_params(params, "OverlapCheckParams"); }
+void validate(const OverlapCheckParams& params) { common::validate_params(params, "OverlapCheckParams"); }
 
 OverlapCheckResult check_overlap(const InstanceSet& in, const DepthFrame& depth, const OverlapCheckParams& p) {
   validate(p);

@@ -1,5 +1,6 @@
-// Runs a parameter aggregate's describe() as a validator, so a stage built in code is held to the
-// same declarations the runtime checks launch files with. Private to this library.
+// Runs a parameter aggregate's describe() as a validator: the same declarations the runtime checks launch
+// files with, so parameters built in code (a library's Params struct) are held to the same rules. Header-only
+// and free of runtime headers: algorithm libraries use it in their validate() functions.
 #pragma once
 
 #include <algorithm>
@@ -9,12 +10,13 @@
 #include <type_traits>
 #include <vector>
 
-namespace cornfusion::leaf_postprocess::detail {
+namespace cornfusion::common {
 
+/// Throws std::invalid_argument "<struct_name>.<field>: why" for the first violated declaration.
 template <typename P>
 class ParamValidator {
  public:
-  ParamValidator(const P& p, const char* struct_name) : p_(p), struct_(struct_name) {}
+  ParamValidator(const P& p, const char* struct_name) : p_(p), struct_name_(struct_name) {}
 
   template <typename F>
   class Field {
@@ -34,13 +36,19 @@ class ParamValidator {
 
    private:
     Field& bound(double b, bool exclusive, bool lower) {
-      if constexpr (std::is_arithmetic_v<F> && !std::is_same_v<F, bool>) {
-        const double x = static_cast<double>(v_);
-        const bool ok = std::isfinite(x) && (lower ? (exclusive ? x > b : x >= b) : (exclusive ? x < b : x <= b));
+      auto one = [&](double x) {
+        const bool ok = !std::isfinite(x) ? false
+                        : lower           ? (exclusive ? x > b : x >= b)
+                                          : (exclusive ? x < b : x <= b);
         if (!ok) {
           owner_.fail(name_, "value " + std::to_string(x) + " must be " +
                                  (lower ? (exclusive ? "> " : ">= ") : (exclusive ? "< " : "<= ")) + std::to_string(b));
         }
+      };
+      if constexpr (std::is_arithmetic_v<F> && !std::is_same_v<F, bool>) {
+        one(static_cast<double>(v_));
+      } else if constexpr (std::is_same_v<F, std::vector<double>> || std::is_same_v<F, std::vector<int64_t>>) {
+        for (const auto& x : v_) one(static_cast<double>(x));
       }
       return *this;
     }
@@ -57,20 +65,20 @@ class ParamValidator {
   void check(const char* key, Fn fn) {
     if (const std::string why = fn(p_); !why.empty()) fail(key, why);
   }
+
   [[noreturn]] void fail(const char* key, const std::string& why) const {
-    throw std::invalid_argument(std::string(struct_) + "." + key + ": " + why);
+    throw std::invalid_argument(std::string(struct_name_) + "." + key + ": " + why);
   }
 
  private:
   const P& p_;
-  const char* struct_;
+  const char* struct_name_;
 };
 
-/// @throws std::invalid_argument "Struct.field: why" for the first declaration `p` violates.
 template <typename P>
 void validate_params(const P& p, const char* struct_name) {
   ParamValidator<P> v(p, struct_name);
   P::describe(v);
 }
 
-}  // namespace cornfusion::leaf_postprocess::detail
+}  // namespace cornfusion::common
