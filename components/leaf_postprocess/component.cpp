@@ -186,6 +186,7 @@ class LeafMerge : public DepthPairedStage {
       if (r.fragments_without_depth > 0) count("fragments_without_depth", r.fragments_without_depth);
       if (r.spacing_widened > 0) count("spacing_widened", r.spacing_widened);
       if (r.links_refused_by_depth > 0) count("links_refused_by_depth", r.links_refused_by_depth);
+      if (r.links_refused_touching > 0) count("links_refused_touching", r.links_refused_touching);
       out_.publish(common::to_msg(r.instances, msg.header()));
       count("frames_out");
     });

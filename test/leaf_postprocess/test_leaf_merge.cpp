@@ -17,9 +17,11 @@ using test::instance;
 using test::rect;
 using test::set_of;
 
+/// The paper's merge rule (touching fragments merge too): what the merge-iff-overlap tests check.
 LeafMergeParams params(OffsetMethod m, double r) {
   LeafMergeParams p;
   p.method = to_string(m);
+  p.keep_touching_apart = false;
   p.radius_px = r;
   p.point_spacing_px = 0.5;
   p.arc_tolerance_px = 0.05;
@@ -57,6 +59,18 @@ TEST_P(LeafMerging, TwoFragmentsMergeIffTheirExpandedContoursOverlap) {
     EXPECT_EQ(res.merged_leaves, merged ? 1u : 0u);
     EXPECT_EQ(res.leaf_fragments, 2u);
   }
+}
+
+TEST_P(LeafMerging, TouchingInstancesStayApartByDefault) {
+  // keep_touching_apart (the default): a boundary the segmenter drew is kept; a gap is still bridged.
+  LeafMergeParams p = params(GetParam(), 5.0);
+  p.keep_touching_apart = true;
+  LeafMergeResult res = merge_leaves(two_leaves(0.0), p);
+  EXPECT_EQ(res.instances.instances.size(), 2u);
+  EXPECT_EQ(res.links_refused_touching, 1u);
+  res = merge_leaves(two_leaves(3.0), p);
+  EXPECT_EQ(res.instances.instances.size(), 1u);
+  EXPECT_EQ(res.links_refused_touching, 0u);
 }
 
 TEST_P(LeafMerging, MergedLeafKeepsItsFragmentIdsAndLabelsTheirPixels) {

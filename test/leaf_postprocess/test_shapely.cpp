@@ -156,6 +156,7 @@ TEST_P(LeafShapely, ClosingOutlineAgreesWithShapely) {
     SCOPED_TRACE(c.name);
     LeafMergeParams p;
     p.method = to_string(GetParam());
+    p.keep_touching_apart = false;  // the paper's rule: Shapely's buffers decide alone
     p.point_spacing_px = 0.25;
     p.arc_tolerance_px = 0.02;
     p.radius_px = c.radius_px;

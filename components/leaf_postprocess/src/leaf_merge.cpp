@@ -118,6 +118,30 @@ double depth_near(const detail::PlacedMask& a, const detail::PlacedMask& b, doub
   return z[z.size() / 2];
 }
 
+/// Whether the two placed masks touch (8-neighbours) or overlap.
+bool touching(const detail::PlacedMask& a, const detail::PlacedMask& b) {
+  const cv::Rect ra(a.origin, a.mask.size()), rb(b.origin, b.mask.size());
+  const cv::Rect grown(ra.x - 1, ra.y - 1, ra.width + 2, ra.height + 2);
+  const cv::Rect roi = grown & rb;
+  if (roi.area() <= 0) return false;
+  for (int v = roi.y; v < roi.y + roi.height; ++v) {
+    const uint8_t* bm = b.mask.ptr<uint8_t>(v - rb.y);
+    for (int u = roi.x; u < roi.x + roi.width; ++u) {
+      if (bm[u - rb.x] == 0) continue;
+      for (int dv = -1; dv <= 1; ++dv) {
+        const int y = v + dv - ra.y;
+        if (y < 0 || y >= ra.height) continue;
+        const uint8_t* am = a.mask.ptr<uint8_t>(y);
+        for (int du = -1; du <= 1; ++du) {
+          const int x = u + du - ra.x;
+          if (x >= 0 && x < ra.width && am[x] != 0) return true;
+        }
+      }
+    }
+  }
+  return false;
+}
+
 }  // namespace
 
 LeafMergeResult merge_leaves(const InstanceSet& in, const LeafMergeParams& p, const DepthFrame* depth) {
@@ -174,6 +198,10 @@ LeafMergeResult merge_leaves(const InstanceSet& in, const LeafMergeParams& p, co
     for (std::size_t j = i + 1; j < n; ++j) {
       if (!leaf[j] || uf.find(i) == uf.find(j) || !boxes_touch(box[i], box[j])) continue;
       if (!(area_px2(intersect(expanded[i], expanded[j])) > p.min_overlap_px2)) continue;
+      if (p.keep_touching_apart && !pixels[i].mask.empty() && !pixels[j].mask.empty() && touching(pixels[i], pixels[j])) {
+        ++result.links_refused_touching;
+        continue;
+      }
       if (gate && !pixels[i].mask.empty() && !pixels[j].mask.empty()) {
         const double reach = result.radius_px[i] + result.radius_px[j];
         const double zi = depth_near(pixels[i], pixels[j], reach, *depth, p.min_depth_m, p.max_depth_m);

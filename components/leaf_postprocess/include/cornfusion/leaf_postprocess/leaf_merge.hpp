@@ -6,7 +6,10 @@
 // (each one's pixels within r_i + r_j of the other), the median depths of the two sides must differ by at
 // most max_depth_step_m (a leaf's two fragments are continuous in depth across the gap; a leaf and the one
 // in front of or behind it are not, and without the gate every touching leaf of a dense canopy chains into
-// one blob). Sides with fewer than 5 valid depth pixels give no evidence: linked, as in the paper. The
+// one blob). Sides with fewer than 5 valid depth pixels give no evidence: linked, as in the paper. With
+// keep_touching_apart, two fragments whose own pixels already touch (8-neighbours) or overlap are not linked
+// either: the expansion bridges gaps, it does not undo a boundary the segmenter drew between two instances
+// (neighbouring leaves meeting at the stalk, one leaf lying on another). The
 // connected components (union-find) are the merged leaves. The outline of a merged leaf:
 //   closing   fragments ∪ shrink(⋃ expand(fragment_i, r_c), r_c): gaps narrower than 2 r_c are filled,
 //             the outline is not inflated (default; r_c = the largest radius of the cluster)
@@ -55,6 +58,7 @@ struct LeafMergeParams {
   int max_circles_per_fragment = 20000; ///< circles: cap per contour (spacing widened, counted)
   double min_overlap_px2 = 0.0;         ///< expanded regions overlap if their intersection is larger [px^2]
   double max_depth_step_m = 0.05;       ///< > 0: no link across a larger depth step at the contact (0 = the paper)
+  bool keep_touching_apart = true;      ///< no link between fragments whose pixels touch (false = the paper)
   int queue_size = 30;                  ///< component: messages per input awaiting partners (stamp pairing)
 
   template <typename B>
@@ -90,6 +94,8 @@ struct LeafMergeParams {
     p.field("max_depth_step_m", &P::max_depth_step_m,
             "no link where the two fragments' depths near their contact differ by more [m] (needs depth; 0 = off, the paper)")
         .range(0.0, 10.0);
+    p.field("keep_touching_apart", &P::keep_touching_apart,
+            "no link between fragments whose own pixels touch or overlap (a boundary the segmenter drew); false = the paper");
     p.field("queue_size", &P::queue_size,
             "depth-paired mode (metric radius or depth gate): messages per input kept while waiting for the other inputs of the same stamp")
         .range(1, 1000);
@@ -106,6 +112,7 @@ struct LeafMergeResult {
   std::size_t fragments_without_depth = 0;     ///< metric radius: fell back to radius_px
   std::size_t spacing_widened = 0;             ///< circles: contours whose spacing max_circles widened
   std::size_t links_refused_by_depth = 0;      ///< overlapping pairs not linked: a depth step at their contact
+  std::size_t links_refused_touching = 0;      ///< overlapping pairs not linked: their own pixels touch
   std::vector<double> radius_px;               ///< per input instance (0 for non-leaves)
 };
 
