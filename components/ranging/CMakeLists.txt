@@ -10,3 +10,10 @@ cornfusion_library(cornfusion_ranging
 # The error-free transformations of the exact predicates must not be fused into FMAs.
 set_source_files_properties(src/predicates.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 # ---- end ranging algorithms ----------------------------------------------------------------------
+
+# ---- ranging component ---------------------------------------------------------------------------
+# cornfusion::ranging::ObjectRanging: /fusion/object_points + /tf_static -> /corn/features. The static
+# transform tree of the rig comes from cornfusion_projection (transform_tree.hpp).
+cornfusion_component(cornfusion_ranging_component SOURCES component.cpp
+  DEPS cornfusion_ranging cornfusion_projection cornfusion_common)
+# ---- end ranging component -----------------------------------------------------------------------

@@ -17,3 +17,10 @@ add_executable(corn-stalks tools/corn_stalks.cpp)
 target_link_libraries(corn-stalks PRIVATE cornfusion_stalks cornfusion_warnings)
 install(TARGETS corn-stalks RUNTIME DESTINATION bin)
 # ---- end corn stalks -----------------------------------------------------------------------------
+
+# ---- stalks component ----
+# cornfusion::stalks::StalkClustering: /fusion/object_points + /tf_static -> /stalks/objects (FILL-DBSCAN
+# of the stalk instances, leaves passed through). TransformTree from cornfusion_projection.
+cornfusion_component(cornfusion_stalks_component SOURCES component.cpp
+  DEPS cornfusion_stalks cornfusion_projection cornfusion_common)
+# ---- end stalks component ----

@@ -21,3 +21,10 @@ add_dependencies(test_stalks_tool corn-stalks)
 target_compile_definitions(test_stalks_tool PRIVATE CORN_STALKS_EXE="$<TARGET_FILE:corn-stalks>"
   MAIZE_PLANT_DIR="${PROJECT_SOURCE_DIR}/../shared/data/maize_plant_polycam")
 # ---- end corn stalks -----------------------------------------------------------------------------
+
+# ---- stalks component ----
+# Loads libcornfusion_stalks_component.so from lib/components by class name.
+cornfusion_gtest(test_stalks_component SOURCES test_stalks_component.cpp
+  DEPS cornfusion_runtime cornfusion_common cornfusion_msgs LABELS stalks TIMEOUT 60)
+add_dependencies(test_stalks_component cornfusion_stalks_component)
+# ---- end stalks component ----
