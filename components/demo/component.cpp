@@ -12,6 +12,7 @@
 #include "cornfusion/common/time.hpp"
 #include "cornfusion/demo/row_scan.hpp"
 #include "cornfusion/runtime/registry.hpp"
+#include "corn_msgs/msg/CornFeatures.h"
 #include "corn_msgs/msg/GroundTruth.h"
 #include "cornfusion/common/image.hpp"
 #include "cornfusion/common/message_error.hpp"
@@ -138,6 +139,9 @@ class SensorSummary : public runtime::Component {
                                            [this](std::shared_ptr<const corn_msgs::msg::GroundTruth> m) { on_truth(*m); });
     subscribe<sensor_msgs::msg::PointCloud2>("/lidar/points", sensor,
                                              [this](std::shared_ptr<const sensor_msgs::msg::PointCloud2> m) { on_lidar(*m); });
+    // The pipeline's output, when it runs: the newest frame's ranged leaves and stalks.
+    subscribe<corn_msgs::msg::CornFeatures>("/corn/features", sensor,
+                                            [this](std::shared_ptr<const corn_msgs::msg::CornFeatures> m) { on_features(*m); });
   }
 
  private:
@@ -167,6 +171,15 @@ class SensorSummary : public runtime::Component {
       }
     }
   }
+  void on_features(const corn_msgs::msg::CornFeatures& m) {
+    ++features_frames_;
+    feat_leaves_ = static_cast<int>(m.leaves().size());
+    feat_stalks_ = static_cast<int>(m.stalks().size());
+    feat_nearest_stalk_m_ = -1.0;
+    for (const auto& c : m.stalks()) {
+      if (feat_nearest_stalk_m_ < 0.0 || c.mean_distance_m() < feat_nearest_stalk_m_) feat_nearest_stalk_m_ = c.mean_distance_m();
+    }
+  }
   void on_lidar(const sensor_msgs::msg::PointCloud2& m) {
     count("frames_in");
     std::size_t points = 0;
@@ -179,15 +192,29 @@ class SensorSummary : public runtime::Component {
     }
     const double t = common::to_seconds(m.header().stamp());
     std::printf("t=%6.2fs  robot x %6.3f m%s | lidar %5zu pts | camera %2d colour %2d depth (%3.0f %% valid) | imu %3d (|w| <= %.3f rad/s)"
-                " | truth in view: %2d leaves %2d stalks, nearest stalk %s\n",
+                " | truth in view: %2d leaves %2d stalks, nearest stalk %s%s\n",
                 t, x_m_, site_ > 0 ? (" site " + std::to_string(site_)).c_str() : "", points, color_, depth_,
                 100.0 * depth_valid_, imu_, gyro_max_, leaves_, stalks_,
-                nearest_stalk_m_ < 0.0 ? "-" : (std::to_string(nearest_stalk_m_).substr(0, 5) + " m").c_str());
+                nearest_stalk_m_ < 0.0 ? "-" : (std::to_string(nearest_stalk_m_).substr(0, 5) + " m").c_str(),
+                features_text().c_str());
     std::fflush(stdout);
     color_ = depth_ = imu_ = 0;
     gyro_max_ = 0.0;
   }
 
+  /// What the pipeline ranged (empty while no /corn/features arrives).
+  std::string features_text() const {
+    if (features_frames_ == 0) return "";
+    char buf[160];
+    std::snprintf(buf, sizeof buf, " | ranged: %2d leaves %2d stalks, nearest stalk %s (%d frames)", feat_leaves_,
+                  feat_stalks_,
+                  feat_nearest_stalk_m_ < 0.0 ? "-" : (std::to_string(feat_nearest_stalk_m_).substr(0, 5) + " m").c_str(),
+                  features_frames_);
+    return buf;
+  }
+
+  int features_frames_ = 0, feat_leaves_ = 0, feat_stalks_ = 0;
+  double feat_nearest_stalk_m_ = -1.0;
   int color_ = 0, depth_ = 0, imu_ = 0;
   double depth_valid_ = 0.0, gyro_max_ = 0.0, x_m_ = 0.0, nearest_stalk_m_ = -1.0;
   uint32_t site_ = 0;

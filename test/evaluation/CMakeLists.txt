@@ -12,7 +12,10 @@ add_dependencies(test_evaluator_component cornfusion_evaluation_components)
 # ---- end Evaluator component --------------------------------------------------------------------
 
 # ---- corn eval (corn-eval + the shipped launch_yaml/eval files) ---------------------------------
-cornfusion_gtest(test_corn_eval SOURCES test_corn_eval.cpp DEPS nlohmann_json::nlohmann_json TIMEOUT 300)
+cornfusion_gtest(test_corn_eval SOURCES test_corn_eval.cpp DEPS cornfusion_runtime nlohmann_json::nlohmann_json TIMEOUT 300)
+# Every component library a shipped launch file names (the demo graph is the whole pipeline).
 add_dependencies(test_corn_eval corn corn-eval cornfusion_evaluation_components cornfusion_sim_components
-  cornfusion_segmentation_components cornfusion_leaf_postprocess_components)
+  cornfusion_segmentation_components cornfusion_leaf_postprocess_components cornfusion_demo_components
+  cornfusion_sync_component cornfusion_projection_component cornfusion_stalks_component
+  cornfusion_ranging_component cornfusion_viz_components)
 # ---- end corn eval --------------------------------------------------------------------------------

@@ -12,6 +12,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cornfusion/runtime/launch.hpp"
+#include "cornfusion/runtime/loader.hpp"
+#include "cornfusion/runtime/registry.hpp"
+
 namespace {
 
 std::string read(const std::filesystem::path& p) {
@@ -55,5 +59,24 @@ TEST_P(CornEval, RunsAFewFramesAndWritesTheReport) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Shipped, CornEval, ::testing::Values("lab_leaf_curl", "field_row"));
+
+// Every shipped top-level launch file loads and validates against the built components (classes, parameters,
+// includes), so a stage rename or a parameter change cannot leave a launch file behind unnoticed.
+TEST(ShippedLaunchFiles, AllLoad) {
+  cornfusion::runtime::load_component_libraries({std::string(CORNFUSION_BINARY_DIR) + "/lib/components"});
+  const std::filesystem::path root = std::string(CORNFUSION_SOURCE_DIR) + "/launch_yaml";
+  int files = 0;
+  for (const auto& dir : {root, root / "scenarios", root / "eval", root / "experiments"}) {
+    if (!std::filesystem::is_directory(dir)) continue;
+    for (const auto& e : std::filesystem::directory_iterator(dir)) {
+      if (e.path().extension() != ".yaml") continue;
+      SCOPED_TRACE(e.path().string());
+      EXPECT_NO_THROW(cornfusion::runtime::load_launch_file(e.path().string(), {},
+                                                            cornfusion::runtime::ComponentRegistry::instance()));
+      ++files;
+    }
+  }
+  EXPECT_GE(files, 9);  // demo, 6 scenarios, 2 evaluations at least
+}
 
 }  // namespace

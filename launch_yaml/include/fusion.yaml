@@ -1,0 +1,36 @@
+# Fusion, ranging and stalks (DESIGN §5 steps 2, 7, 12-14) in one process, after the recognition stages:
+#   /lidar/points, aligned depth, camera info, /imu/data, /leaves/checked -> FusionSync -> /fusion/sync/*
+#   -> ContourScreening -> /fusion/object_points -> StalkClustering -> /stalks/objects (one stalk per plant)
+#   -> ObjectRanging -> /corn/features; OverlayPublisher -> /overlay/image.
+# Registration (NDT-LM), the IMU comparison and the confidence weights are libraries without a stage yet
+# (docs/algorithms/fusion.md): ObjectRanging fuses the two sensors with a fixed LiDAR weight meanwhile.
+arguments:
+  ranging_mode: {default: "fused", description: "fused, lidar or depth"}
+  lidar_weight: {default: "0.5", description: "fixed LiDAR weight of the fused distance"}
+
+processes:
+  - name: fusion
+    use_sim_time: true
+    components:
+      - class: cornfusion::sync::FusionSync
+        name: sync
+        parameters:               # the recognition stages' latency: wait up to 1 s (sim) for a frame's instances
+          timeout_s: 1.0
+          max_pending_references: 20
+          camera_tolerance_s: 0.05
+      - class: cornfusion::projection::ContourScreening
+        name: screening
+      - class: cornfusion::stalks::StalkClustering
+        name: stalks
+      - class: cornfusion::ranging::ObjectRanging
+        name: ranging
+        parameters:
+          input_topic: /stalks/objects
+          mode: $(arg ranging_mode)
+          lidar_weight: $(arg lidar_weight)
+          viewing_origin: base_link   # distances as the simulator's truth measures them
+      - class: cornfusion::viz::OverlayPublisher
+        name: overlay
+        parameters:
+          outline_topics: [/leaves/checked]
+          features_topic: /corn/features
