@@ -19,6 +19,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "corn_msgs/msg/CornFeatures.h"
 #include "corn_msgs/msg/GroundTruth.h"
 #include "corn_msgs/msg/InstanceArray.h"
 #include "cornfusion/common/image.hpp"
@@ -26,6 +27,7 @@
 #include "cornfusion/common/message_error.hpp"
 #include "cornfusion/common/time.hpp"
 #include "cornfusion/evaluation/icp.hpp"
+#include "cornfusion/evaluation/ranging_error.hpp"
 #include "cornfusion/evaluation/report.hpp"
 #include "cornfusion/runtime/registry.hpp"
 #include "sensor_msgs/msg/Image.h"
@@ -47,6 +49,9 @@ struct EvaluatorParams {
   int write_every_n_frames = 10;
   std::string ack_topic = "/eval/frame_done";
   bool only_at_sites = false;
+  std::vector<std::string> feature_topics;   ///< CornFeatures to score against the truth objects (ranging)
+  std::vector<std::string> feature_labels;   ///< one per feature topic (summary keys range_err_cm.<label>)
+  int max_pending_features = 100;
 
   static void describe(runtime::ParamBinder<EvaluatorParams>& p) {
     p.field("scenario", &EvaluatorParams::scenario, "scenario name printed in the report");
@@ -73,6 +78,16 @@ struct EvaluatorParams {
             "std_msgs/Header with each frame's stamp once it is scored or dropped (the simulator's lockstep_topic)");
     p.field("only_at_sites", &EvaluatorParams::only_at_sites,
             "score only frames taken at a measurement site (GroundTruth site != 0; field_row: the robot standing)");
+    p.field("feature_topics", &EvaluatorParams::feature_topics,
+            "CornFeatures topics whose leaves' and stalks' distances are scored against GroundTruth objects");
+    p.field("feature_labels", &EvaluatorParams::feature_labels, "one label per feature topic (e.g. fused, lidar, depth)");
+    p.field("max_pending_features", &EvaluatorParams::max_pending_features,
+            "feature frames waiting for their truth frame before the oldest is dropped").range(1, 100000);
+    p.check("feature_labels", [](const EvaluatorParams& v) {
+      return v.feature_labels.size() == v.feature_topics.size()
+                 ? std::string()
+                 : "needs one label per feature topic (" + std::to_string(v.feature_topics.size()) + ")";
+    });
     p.check("instance_labels", [](const EvaluatorParams& v) {
       return v.instance_labels.size() == v.instance_topics.size()
                  ? std::string()
@@ -98,6 +113,14 @@ class Evaluator : public runtime::Component {
     csv_path_ = p_.out_dir + "/icp_frames.csv";
     write_text_file(csv_path_, "stamp_ns,site,step,series,truth_id,visible_px,coverage,iou,fragments,complete\n");
     csv_.open(csv_path_, std::ios::app);
+    for (std::size_t k = 0; k < p_.feature_topics.size(); ++k) {
+      result_.ranging.push_back(RangingSeries{p_.feature_labels[k], p_.feature_topics[k], RangingTally{}, 0});
+    }
+    if (!p_.feature_topics.empty()) {
+      write_text_file(p_.out_dir + "/ranging_frames.csv",
+                      "stamp_ns,site,series,truth_id,class,true_mean_m,error_mean_m,error_hull_max_m\n");
+      ranging_csv_.open(p_.out_dir + "/ranging_frames.csv", std::ios::app);
+    }
     ack_pub_ = publisher<std_msgs::msg::Header>(p_.ack_topic, runtime::Qos::reliable());
 
     runtime::Qos q = runtime::Qos::sensor_data();
@@ -113,9 +136,17 @@ class Evaluator : public runtime::Component {
     runtime::Qos r = runtime::Qos::reliable();
     r.depth = 100;
     subscribe<corn_msgs::msg::GroundTruth>("/ground_truth/frame", r, [this](std::shared_ptr<const corn_msgs::msg::GroundTruth> m) {
+      if (!m->objects().empty() && !p_.feature_topics.empty()) on_truth_objects(m);
       pending(m->header().stamp()).truth = m;
       try_evaluate();
     });
+    for (std::size_t k = 0; k < p_.feature_topics.size(); ++k) {
+      subscribe<corn_msgs::msg::CornFeatures>(p_.feature_topics[k], q,
+                                              [this, k](std::shared_ptr<const corn_msgs::msg::CornFeatures> m) {
+                                                features_.push_back({k, m});
+                                                score_features();
+                                              });
+    }
     // Instance arrays: best effort accepts both reliable and best-effort publishers (stages differ).
     for (std::size_t k = 0; k < p_.instance_topics.size(); ++k) {
       subscribe<corn_msgs::msg::InstanceArray>(p_.instance_topics[k], q,
@@ -224,6 +255,66 @@ class Evaluator : public runtime::Component {
     if (result_.frames_evaluated % static_cast<std::size_t>(p_.write_every_n_frames) == 0) write_reports();
   }
 
+  /// Truth frames with per-object truth, kept until the features of their stamp are scored.
+  void on_truth_objects(const std::shared_ptr<const corn_msgs::msg::GroundTruth>& m) {
+    truth_objects_[common::to_nanoseconds(m->header().stamp())] = m;
+    while (truth_objects_.size() > 400) truth_objects_.erase(truth_objects_.begin());
+    score_features();
+  }
+
+  static RangedDistances distances(uint32_t id, uint8_t cls, double mean, const corn_msgs::msg::HullFeatures& h) {
+    RangedDistances d;
+    d.id = id;
+    d.object_class = cls;
+    d.mean_m = mean;
+    d.left_m = h.left_distance_m();
+    d.right_m = h.right_distance_m();
+    d.top_m = h.top_distance_m();
+    d.bottom_m = h.bottom_distance_m();
+    return d;
+  }
+
+  /// Scores every waiting feature frame whose truth frame is there; drops the oldest beyond the bound.
+  void score_features() {
+    for (auto it = features_.begin(); it != features_.end();) {
+      const auto& [k, f] = *it;
+      const int64_t t = common::to_nanoseconds(f->header().stamp());
+      const auto truth = truth_objects_.find(t);
+      if (truth == truth_objects_.end()) {
+        ++it;
+        continue;
+      }
+      const int site = static_cast<int>(truth->second->site());
+      if (!(p_.only_at_sites && site == 0)) {
+        std::vector<RangedDistances> measured, expected;
+        for (const auto* list : {&f->leaves(), &f->stalks()}) {
+          for (const auto& c : *list) measured.push_back(distances(c.id(), c.object_class(), c.mean_distance_m(), c.hull()));
+        }
+        for (const auto& o : truth->second->objects()) {
+          expected.push_back(distances(o.instance_id(), o.object_class(), o.mean_distance_m(), o.hull()));
+        }
+        std::size_t unmatched = 0;
+        const std::vector<RangingMatch> matches = match_ranging(measured, expected, &unmatched);
+        RangingSeries& series = result_.ranging[k];
+        series.tally.add(matches, site);
+        series.unmatched += unmatched;
+        if (unmatched > 0) count("ranging_unmatched_" + series.label, unmatched);
+        for (const RangingMatch& m : matches) {
+          ranging_csv_ << t << ',' << site << ',' << series.label << ',' << m.truth_id << ',' << int{m.object_class} << ','
+                       << m.true_mean_m << ',' << m.error_mean_m << ',' << m.error_hull_max_m << '\n';
+        }
+        ranging_csv_.flush();
+        count("feature_frames_scored");
+      }
+      it = features_.erase(it);
+    }
+    // Features whose truth frame is older than every kept truth frame never get one.
+    while (features_.size() > static_cast<std::size_t>(p_.max_pending_features)) {
+      features_.erase(features_.begin());
+      count("feature_frames_without_truth");
+    }
+  }
+
   void ack(int64_t stamp_ns) {
     std_msgs::msg::Header h;
     h.stamp(common::from_nanoseconds(stamp_ns));
@@ -242,6 +333,9 @@ class Evaluator : public runtime::Component {
   std::string csv_path_;
   std::ofstream csv_;
   runtime::Publisher<std_msgs::msg::Header> ack_pub_;
+  std::map<int64_t, std::shared_ptr<const corn_msgs::msg::GroundTruth>> truth_objects_;
+  std::vector<std::pair<std::size_t, std::shared_ptr<const corn_msgs::msg::CornFeatures>>> features_;
+  std::ofstream ranging_csv_;
 };
 
 }  // namespace cornfusion::evaluation

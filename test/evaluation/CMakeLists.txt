@@ -1,7 +1,7 @@
 # Evaluation tests (components/evaluation).
 
 # ---- metrics (cornfusion_evaluation) ---------------------------------------------------------------
-cornfusion_gtest(test_evaluation_icp SOURCES test_icp.cpp DEPS cornfusion_evaluation)
+cornfusion_gtest(test_evaluation_icp SOURCES test_icp.cpp test_ranging_error.cpp DEPS cornfusion_evaluation)
 # ---- end metrics ---------------------------------------------------------------------------------------
 
 # ---- the Evaluator component (cornfusion_evaluation_components) --------------------------------

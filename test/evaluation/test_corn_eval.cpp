@@ -47,6 +47,14 @@ TEST_P(CornEval, RunsAFewFramesAndWritesTheReport) {
     EXPECT_TRUE(summary[key].is_number() || summary[key].is_null()) << key;
   }
   EXPECT_TRUE(summary["paper"].contains("icp_lab_pct"));
+  if (scenario == "lab_ranging_points") {  // the ranging series: fused, lidar, depth, split at 30 cm
+    for (const char* mode : {"fused", "lidar", "depth"}) {
+      for (const char* split : {"below_30cm", "beyond_30cm"}) {
+        ASSERT_TRUE(summary["range_err_cm"][mode].contains(split)) << mode << " " << split;
+        ASSERT_TRUE(summary["hull_err_max_cm"][mode].contains(split)) << mode << " " << split;
+      }
+    }
+  }
   const std::string csv = read(out / "icp_frames.csv");
   EXPECT_EQ(csv.rfind("stamp_ns,site,step,series,truth_id,visible_px,coverage,iou,fragments,complete\n", 0), 0u);
   const std::string md = read(out / "report.md");
@@ -58,7 +66,7 @@ TEST_P(CornEval, RunsAFewFramesAndWritesTheReport) {
   std::filesystem::remove(out.string() + ".log");
 }
 
-INSTANTIATE_TEST_SUITE_P(Shipped, CornEval, ::testing::Values("lab_leaf_curl", "field_row"));
+INSTANTIATE_TEST_SUITE_P(Shipped, CornEval, ::testing::Values("lab_leaf_curl", "field_row", "lab_ranging_points"));
 
 // Every shipped top-level launch file loads and validates against the built components (classes, parameters,
 // includes), so a stage rename or a parameter change cannot leave a launch file behind unnoticed.

@@ -33,7 +33,19 @@ std::string summary_json(const EvaluationResult& r) {
     j["icp_" + s.label + "_pct"] = number_or_null(s.tally.icp_pct());
     j["icp_" + s.label + "_counted"] = s.tally.counted();
   }
-  j["paper"] = {{"icp_lab_pct", PaperFigures::kIcpLabPct},
+  for (const RangingSeries& s : r.ranging) {
+    const auto& t = s.tally;
+    j["range_err_cm"][s.label] = {{"below_30cm", number_or_null(100.0 * t.below().mean_abs_error_m())},
+                                  {"beyond_30cm", number_or_null(100.0 * t.beyond().mean_abs_error_m())},
+                                  {"all", number_or_null(100.0 * t.all().mean_abs_error_m())}};
+    auto hull = [](const RangingTally::Cell& c) { return c.n == 0 ? nlohmann::json(nullptr) : nlohmann::json(100.0 * c.hull_max_m); };
+    j["hull_err_max_cm"][s.label] = {{"below_30cm", hull(t.below())}, {"beyond_30cm", hull(t.beyond())}, {"all", hull(t.all())}};
+    j["range_objects"][s.label] = t.all().n;
+  }
+  j["paper"] = {{"range_err_lab_beyond_30cm_cm", {{"fused", PaperFigures::kRangeErrLabFusedCm},
+                                                  {"lidar", PaperFigures::kRangeErrLabLidarCm},
+                                                  {"depth", PaperFigures::kRangeErrLabDepthCm}}},
+                {"icp_lab_pct", PaperFigures::kIcpLabPct},
                 {"icp_lab_max_pct", PaperFigures::kIcpLabMaxPct},
                 {"icp_field_raw_pct", PaperFigures::kIcpFieldRawPct},
                 {"icp_field_post_pct", PaperFigures::kIcpFieldPostPct}};
@@ -75,6 +87,58 @@ std::string report_markdown(const EvaluationResult& r) {
     o << "Paper: lab leaf curl " << PaperFigures::kIcpLabPct << " % average (" << PaperFigures::kIcpLabMaxPct
       << " % max); field " << PaperFigures::kIcpFieldRawPct << " % raw → " << PaperFigures::kIcpFieldPostPct
       << " % after post-processing.\n";
+  }
+  if (!r.ranging.empty()) {
+    o << "\n## Ranging: mean distance per group (truth vs measured), mean absolute error\n\n";
+    o << "| " << (r.group_name.empty() ? "group" : r.group_name) << " | truth [cm]";
+    for (const RangingSeries& s : r.ranging) o << " | " << s.label << " [cm] | err [cm]";
+    o << " | objects |\n|---|---:";
+    for (std::size_t k = 0; k < r.ranging.size(); ++k) o << "|---:|---:";
+    o << "|---:|\n";
+    std::set<int> groups;
+    for (const RangingSeries& s : r.ranging) {
+      for (const auto& [g, c] : s.tally.groups()) groups.insert(g);
+    }
+    auto cm = [](double m) {
+      if (!std::isfinite(m)) return std::string("–");
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.2f", 100.0 * m);
+      return std::string(buf);
+    };
+    for (int g : groups) {
+      const RangingTally::Cell* first = nullptr;
+      for (const RangingSeries& s : r.ranging) {
+        const auto it = s.tally.groups().find(g);
+        if (it != s.tally.groups().end() && first == nullptr) first = &it->second;
+      }
+      o << "| " << g << " | " << (first ? cm(first->true_mean_sum_m / static_cast<double>(first->n)) : "–");
+      for (const RangingSeries& s : r.ranging) {
+        const auto it = s.tally.groups().find(g);
+        if (it == s.tally.groups().end()) {
+          o << " | – | –";
+        } else {
+          o << " | " << cm(it->second.measured_mean_sum_m / static_cast<double>(it->second.n)) << " | "
+            << cm(it->second.mean_abs_error_m());
+        }
+      }
+      o << " | " << (first ? first->n : 0) << " |\n";
+    }
+    o << "\n| split | " ;
+    for (const RangingSeries& s : r.ranging) o << s.label << " err [cm] | " << s.label << " hull max [cm] | ";
+    o << "\n|---|";
+    for (std::size_t k = 0; k < r.ranging.size(); ++k) o << "---:|---:|";
+    o << "\n";
+    for (int split = 0; split < 2; ++split) {
+      o << "| " << (split == 0 ? "below 30 cm" : "beyond 30 cm") << " | ";
+      for (const RangingSeries& s : r.ranging) {
+        const auto& c = split == 0 ? s.tally.below() : s.tally.beyond();
+        o << cm(c.mean_abs_error_m()) << " | " << (c.n == 0 ? std::string("–") : cm(c.hull_max_m)) << " | ";
+      }
+      o << "\n";
+    }
+    o << "\nPaper (lab, beyond 30 cm, mean distance error): fused " << PaperFigures::kRangeErrLabFusedCm
+      << " cm, LiDAR-only " << PaperFigures::kRangeErrLabLidarCm << " cm, depth-only " << PaperFigures::kRangeErrLabDepthCm
+      << " cm.\n";
   }
   return o.str();
 }

@@ -1,0 +1,54 @@
+#include "cornfusion/evaluation/ranging_error.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <unordered_map>
+
+namespace cornfusion::evaluation {
+
+std::vector<RangingMatch> match_ranging(const std::vector<RangedDistances>& measured,
+                                        const std::vector<RangedDistances>& truth, std::size_t* unmatched) {
+  std::unordered_map<uint32_t, const RangedDistances*> by_id;
+  for (const RangedDistances& t : truth) by_id[t.id] = &t;
+  std::vector<RangingMatch> out;
+  std::size_t missed = 0;
+  for (const RangedDistances& m : measured) {
+    const auto it = by_id.find(truth_id_of(m.id));
+    const bool finite = std::isfinite(m.mean_m) && std::isfinite(m.left_m) && std::isfinite(m.right_m) &&
+                        std::isfinite(m.top_m) && std::isfinite(m.bottom_m);
+    if (it == by_id.end() || !finite || !std::isfinite(it->second->mean_m)) {
+      ++missed;
+      continue;
+    }
+    const RangedDistances& t = *it->second;
+    RangingMatch r;
+    r.truth_id = t.id;
+    r.object_class = t.object_class;
+    r.true_mean_m = t.mean_m;
+    r.error_mean_m = m.mean_m - t.mean_m;
+    r.error_hull_max_m = std::max({std::abs(m.left_m - t.left_m), std::abs(m.right_m - t.right_m),
+                                   std::abs(m.top_m - t.top_m), std::abs(m.bottom_m - t.bottom_m)});
+    out.push_back(r);
+  }
+  if (unmatched != nullptr) *unmatched = missed;
+  return out;
+}
+
+double RangingTally::Cell::mean_abs_error_m() const {
+  return n == 0 ? std::numeric_limits<double>::quiet_NaN() : abs_mean_sum_m / static_cast<double>(n);
+}
+
+void RangingTally::add(const std::vector<RangingMatch>& matches, int group) {
+  for (const RangingMatch& m : matches) {
+    for (Cell* c : {&all_, m.true_mean_m < split_m_ ? &below_ : &beyond_, &groups_[group]}) {
+      ++c->n;
+      c->abs_mean_sum_m += std::abs(m.error_mean_m);
+      c->hull_max_m = std::max(c->hull_max_m, m.error_hull_max_m);
+      c->true_mean_sum_m += m.true_mean_m;
+      c->measured_mean_sum_m += m.true_mean_m + m.error_mean_m;
+    }
+  }
+}
+
+}  // namespace cornfusion::evaluation

@@ -1,0 +1,60 @@
+// Ranging errors against truth (cornfusion/evaluation/ranging_error.hpp).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "cornfusion/evaluation/ranging_error.hpp"
+
+namespace {
+
+using cornfusion::evaluation::match_ranging;
+using cornfusion::evaluation::RangedDistances;
+using cornfusion::evaluation::RangingTally;
+
+RangedDistances object(uint32_t id, double mean, double hull_offset = 0.0) {
+  RangedDistances d;
+  d.id = id;
+  d.object_class = 1;
+  d.mean_m = mean;
+  d.left_m = mean + hull_offset;
+  d.right_m = mean - hull_offset;
+  d.top_m = mean;
+  d.bottom_m = mean;
+  return d;
+}
+
+TEST(RangingError, MatchesByTheOracleIdAndMeasuresErrors) {
+  const std::vector<RangedDistances> truth{object(7, 0.80), object(9, 0.25)};
+  // Output ids: truth id x 256 + piece; 7*256+1 and 9*256; 5*256 has no truth object.
+  std::vector<RangedDistances> measured{object(7 * 256 + 1, 0.83, 0.02), object(9 * 256, 0.24), object(5 * 256, 1.0)};
+  std::size_t unmatched = 0;
+  const auto m = match_ranging(measured, truth, &unmatched);
+  ASSERT_EQ(m.size(), 2u);
+  EXPECT_EQ(unmatched, 1u);
+  EXPECT_EQ(m[0].truth_id, 7u);
+  EXPECT_NEAR(m[0].error_mean_m, 0.03, 1e-12);
+  EXPECT_NEAR(m[0].error_hull_max_m, 0.05, 1e-12);  // left: 0.85 vs 0.80
+  EXPECT_NEAR(m[1].error_mean_m, -0.01, 1e-12);
+  measured[0].mean_m = std::numeric_limits<double>::quiet_NaN();  // non-finite: skipped, counted
+  EXPECT_EQ(match_ranging(measured, truth, &unmatched).size(), 1u);
+  EXPECT_EQ(unmatched, 2u);
+}
+
+TEST(RangingError, TallySplitsAtThirtyCentimetresAndGroups) {
+  const std::vector<RangedDistances> truth{object(7, 0.80), object(9, 0.25)};
+  const auto m = match_ranging({object(7 * 256, 0.83, 0.02), object(9 * 256, 0.24)}, truth);
+  RangingTally t;
+  t.add(m, 3);
+  EXPECT_EQ(t.all().n, 2u);
+  EXPECT_NEAR(t.below().mean_abs_error_m(), 0.01, 1e-12);
+  EXPECT_NEAR(t.beyond().mean_abs_error_m(), 0.03, 1e-12);
+  EXPECT_NEAR(t.beyond().hull_max_m, 0.05, 1e-12);
+  EXPECT_NEAR(t.all().mean_abs_error_m(), 0.02, 1e-12);
+  ASSERT_EQ(t.groups().count(3), 1u);
+  EXPECT_NEAR(t.groups().at(3).true_mean_sum_m, 1.05, 1e-12);
+  EXPECT_NEAR(t.groups().at(3).measured_mean_sum_m, 1.07, 1e-12);
+  EXPECT_TRUE(std::isnan(RangingTally().all().mean_abs_error_m()));
+}
+
+}  // namespace
