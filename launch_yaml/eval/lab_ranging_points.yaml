@@ -12,6 +12,7 @@ arguments:
   segmenter: {default: "oracle", description: "segmentation backend: oracle or yolov8_onnx"}
   segmentation_params: {default: "config/segmentation/oracle.yaml", description: "the segmenter's parameter file"}
   lidar_weight: {default: "0.5", description: "fixed LiDAR weight of the fused distance"}
+  main_cluster: {default: "largest", description: "screening: an object's main cluster, largest or nearest"}
 
 include:
   - file: ../include/simulator.yaml
@@ -29,6 +30,7 @@ processes:
         parameters: {timeout_s: 1.0, max_pending_references: 20, camera_tolerance_s: 0.05}
       - class: cornfusion::projection::ContourScreening
         name: screening
+        parameters: {main_cluster: $(arg main_cluster)}
       - class: cornfusion::stalks::StalkClustering
         name: stalks
       - class: cornfusion::ranging::ObjectRanging
