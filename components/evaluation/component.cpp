@@ -10,6 +10,7 @@
 // simulator's lockstep_topic, so a free-running evaluation waits for the slowest stage instead of dropping.
 // Outputs: out_dir/icp_frames.csv (one row per frame, series and counted truth leaf), out_dir/summary.json,
 // out_dir/report.md.
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -49,6 +50,7 @@ struct EvaluatorParams {
   int write_every_n_frames = 10;
   std::string ack_topic = "/eval/frame_done";
   bool only_at_sites = false;
+  bool icp_subject_only = false;
   std::vector<std::string> feature_topics;   ///< CornFeatures to score against the truth objects (ranging)
   std::vector<std::string> feature_labels;   ///< one per feature topic (summary keys range_err_cm.<label>)
   int max_pending_features = 100;
@@ -78,6 +80,8 @@ struct EvaluatorParams {
             "std_msgs/Header with each frame's stamp once it is scored or dropped (the simulator's lockstep_topic)");
     p.field("only_at_sites", &EvaluatorParams::only_at_sites,
             "score only frames taken at a measurement site (GroundTruth site != 0; field_row: the robot standing)");
+    p.field("icp_subject_only", &EvaluatorParams::icp_subject_only,
+            "ICP of the experiment's subject only (GroundTruth.subject_instance_id: lab_leaf_curl's gripped leaf)");
     p.field("feature_topics", &EvaluatorParams::feature_topics,
             "CornFeatures topics whose leaves' and stalks' distances are scored against GroundTruth objects");
     p.field("feature_labels", &EvaluatorParams::feature_labels, "one label per feature topic (e.g. fused, lidar, depth)");
@@ -233,6 +237,12 @@ class Evaluator : public runtime::Component {
       std::vector<LeafRecognition> leaves;
       try {
         leaves = recognise_leaves(ids, cls, common::from_msg(*f.instances[k]), icp_params_);
+        if (p_.icp_subject_only) {
+          const uint32_t subject = f.truth->subject_instance_id();
+          leaves.erase(std::remove_if(leaves.begin(), leaves.end(),
+                                      [subject](const LeafRecognition& l) { return l.truth_id != subject; }),
+                       leaves.end());
+        }
       } catch (const common::MessageError& e) {
         count(std::string("malformed_instances_") + common::to_string(e.code()));
         logger().warn("frame not scored for " + p_.instance_topics[k] + ": " + e.what());

@@ -385,6 +385,7 @@ class FieldSimulator : public runtime::Component {
       gt.scenario(p_.scenario);
       gt.site(shot.state.site);
       gt.step(shot.state.step);
+      gt.subject_instance_id(sim_->subject_instance_id(shot.state));
       // Per-object truth costs ~10-50 ms a frame: only for someone who reads it.
       if (p_.truth_every_n_frames > 0 && camera_k_ % p_.truth_every_n_frames == 0 &&
           gt_frame_pub_.subscription_count() > 0) {

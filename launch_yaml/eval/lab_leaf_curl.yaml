@@ -10,6 +10,7 @@ arguments:
   segmenter: {default: "oracle", description: "segmentation backend: oracle or yolov8_onnx"}
   merge_method: {default: "exact_offset", description: "leaf expansion: circles (paper) or exact_offset"}
   merge_radius_px: {default: "8", description: "leaf expansion radius [px]"}
+  subject_only: {default: "true", description: "ICP of the gripped leaf only (the paper's protocol); false = every leaf in view"}
   segmentation_params: {default: "config/segmentation/oracle.yaml", description: "the segmenter's parameter file"}
 
 include:
@@ -32,3 +33,4 @@ processes:
           instance_topics: [/segmentation/instances, /leaves/checked]
           instance_labels: [raw, post]
           group_by: step
+          icp_subject_only: $(arg subject_only)

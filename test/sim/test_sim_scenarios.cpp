@@ -210,6 +210,7 @@ TEST_F(ScenarioTest, LeafCurlGripperMovesOnlyItsLeafThroughTheThirteenPoses) {
       const sim::ScenarioState st = s.state_at(t);
       EXPECT_EQ(st.group, group);
       EXPECT_EQ(st.step, static_cast<uint32_t>(pose));
+      EXPECT_EQ(s.subject_instance_id(st), static_cast<uint32_t>(gripped));  // GroundTruth.subject_instance_id
       return s.camera_frame(frame_at(p, t)).frame.instance_id.clone();
     };
     const cv::Mat neutral = pose_frame(7);  // 0 deg, 0 cm

@@ -369,6 +369,11 @@ void Simulation::apply_state(const ScenarioState& s) {
   applied_ = s;
 }
 
+uint32_t Simulation::subject_instance_id(const ScenarioState& s) const {
+  if (p_.scenario != "lab_leaf_curl" || s.group == 0 || s.group > p_.curl_leaf_nodes.size()) return 0;
+  return field_.plants.at(0).leaves.at(static_cast<std::size_t>(p_.curl_leaf_nodes.at(s.group - 1))).instance_id;
+}
+
 CameraShot Simulation::camera_frame(int64_t k) {
   if (!camera_) throw std::logic_error("Simulation::camera_frame: the camera is off (camera_rate_hz = 0)");
   CameraShot shot;

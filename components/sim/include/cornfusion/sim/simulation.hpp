@@ -205,6 +205,9 @@ class Simulation {
   const RgbdCamera* camera() const { return camera_.get(); }    ///< nullptr when camera_rate_hz = 0
   const SpinningLidar* lidar() const { return lidar_.get(); }   ///< nullptr when lidar_rate_hz = 0
   const ImuModel* imu_model() const { return imu_.get(); }      ///< nullptr when imu_rate_hz = 0
+  /// The instance the scenario's experiment is about in state `s`: lab_leaf_curl's gripped leaf; 0 otherwise.
+  uint32_t subject_instance_id(const ScenarioState& s) const;
+
   /// Class (kClassSoil / kClassLeaf / kClassStalk) and plant (0 = none) of an instance id; soil / 0 for unknown ids.
   uint8_t instance_class(uint32_t instance_id) const {
     return instance_id < instance_class_.size() ? instance_class_[instance_id] : kClassSoil;
