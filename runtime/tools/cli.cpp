@@ -59,6 +59,29 @@ int64_t Args::integer(const std::string& flag, int64_t min, int64_t max) {
 
 bool is_option(const std::string& word) { return word.size() > 1 && word[0] == '-' && !is_override(word); }
 
+int run_command(const char* name, const char* usage, int argc, char** argv, bool empty_is_usage_error,
+                const std::function<int(Args&)>& fn) {
+  const std::vector<std::string> words(argv + 1, argv + argc);
+  if (words.empty() && empty_is_usage_error) {
+    std::cerr << usage;
+    return kExitUsage;
+  }
+  if (!words.empty() && (words[0] == "--help" || words[0] == "-h" || words[0] == "help")) {
+    std::cout << usage;
+    return kExitOk;
+  }
+  try {
+    Args args(words);
+    return fn(args);
+  } catch (const UsageError& e) {
+    std::cerr << name << ": " << e.what() << "\n" << usage;
+    return kExitUsage;
+  } catch (const std::exception& e) {
+    std::cerr << name << ": " << e.what() << "\n";
+    return kExitFailure;
+  }
+}
+
 bool is_override(const std::string& word) {
   const std::size_t sep = word.find(":=");
   return sep != std::string::npos && sep > 0;

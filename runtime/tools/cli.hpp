@@ -102,4 +102,11 @@ int cmd_graph(Args& args);
 /// Usage text of a subcommand ("" = the overview).
 std::string usage(const std::string& command);
 
+/// The main() of a `corn <cmd>` program (corn-sim, corn-eval, corn-record, ...): "--help" / "-h" / "help"
+/// prints `usage` on stdout (exit 0); no words at all prints it on stderr (exit 2) if `empty_is_usage_error`, else
+/// goes to `fn` like any command line; then `fn(args)`'s exit code, a UsageError as "<name>: why" + usage
+/// (exit 2), any other exception as "<name>: what" (exit 1).
+int run_command(const char* name, const char* usage, int argc, char** argv, bool empty_is_usage_error,
+                const std::function<int(Args&)>& fn);
+
 }  // namespace cornfusion::tools

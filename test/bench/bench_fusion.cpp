@@ -35,15 +35,17 @@
 #include "cornfusion/fusion/voxel_nearest.hpp"
 #include "ply_reader.hpp"
 
+#include "bench_machine.hpp"
+
 namespace cf = cornfusion::fusion;
 
 namespace {
 
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
+using cornfusion::bench::cpu_model;
+using cornfusion::bench::load_average;
+using cornfusion::bench::thread_cpu_ms;
+
+
 
 struct Stat {
   double median = 0.0;
@@ -62,24 +64,7 @@ Stat time_it(int rounds, const std::function<void()>& f) {
   return {n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]), v.front()};
 }
 
-std::string first_line_with(const char* path, const char* prefix) {
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind(prefix, 0) == 0) {
-      const auto colon = line.find(':');
-      return colon == std::string::npos ? line : line.substr(colon + 2);
-    }
-  }
-  return "unknown";
-}
 
-std::string load_average() {
-  std::ifstream in("/proc/loadavg");
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return a + " " + b + " " + c;
-}
 
 void row(const char* what, const Stat& s) { std::printf("  %-52s %9.2f ms  (min %9.2f)\n", what, s.median, s.min); }
 
@@ -117,7 +102,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "bench_fusion: %s (the shared data ../shared/data/small_gicp is needed)\n", e.what());
     return 1;
   }
-  std::printf("bench_fusion: %s, %ld cores, load %s, %d rounds\n", first_line_with("/proc/cpuinfo", "model name").c_str(),
+  std::printf("bench_fusion: %s, %ld cores, load %s, %d rounds\n", cpu_model().c_str(),
               sysconf(_SC_NPROCESSORS_ONLN), load_average().c_str(), rounds);
 
   // ---- voxel-nearest ------------------------------------------------------------------------------------------

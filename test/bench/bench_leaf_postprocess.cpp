@@ -22,18 +22,21 @@
 #include "cornfusion/leaf_postprocess/mask_postprocess.hpp"
 #include "cornfusion/leaf_postprocess/overlap_check.hpp"
 
+#include "bench_machine.hpp"
+
 namespace lp = cornfusion::leaf_postprocess;
 namespace cc = cornfusion::common;
 
 namespace {
 
+using cornfusion::bench::cpu_model;
+using cornfusion::bench::cpuinfo_field;
+using cornfusion::bench::load_average;
+using cornfusion::bench::thread_cpu_ms;
+
+
 constexpr int kRuns = 30;
 
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
 
 double median_ms(const std::function<void()>& fn) {
   for (int i = 0; i < 3; ++i) fn();
@@ -47,21 +50,7 @@ double median_ms(const std::function<void()>& fn) {
   return t[t.size() / 2];
 }
 
-std::string first_line_with(const char* file, const char* key) {
-  std::ifstream in(file);
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind(key, 0) == 0) return line.substr(line.find(':') + 2);
-  }
-  return "unknown";
-}
 
-std::string load_average() {
-  std::ifstream in("/proc/loadavg");
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return a + " " + b + " " + c;
-}
 
 /// An instance with an elliptic mask (centre, semi-axes, angle) and a rough 32-vertex contour of it.
 cc::Instance ellipse_instance(uint32_t id, cc::ObjectClass cls, cv::Point2f c, cv::Size axes, double deg) {
@@ -120,8 +109,8 @@ Frame make_frame() {
 }  // namespace
 
 int main() {
-  std::printf("machine: %s, %s cores listed, load average %s\n", first_line_with("/proc/cpuinfo", "model name").c_str(),
-              first_line_with("/proc/cpuinfo", "cpu cores").c_str(), load_average().c_str());
+  std::printf("machine: %s, %s cores listed, load average %s\n", cpu_model().c_str(),
+              cpuinfo_field("cpu cores").c_str(), load_average().c_str());
   std::printf("leaf post-processing, 640 x 480 frame, 20 instances (16 leaf fragments, 4 stalks); thread CPU time, "
               "median of %d\n",
               kRuns);

@@ -38,17 +38,19 @@
 #include "cornfusion/sim/field.hpp"
 #include "cornfusion/sim/simulation.hpp"
 
+#include "bench_machine.hpp"
+
 namespace cp = cornfusion::projection;
 namespace cc = cornfusion::common;
 namespace cs = cornfusion::sim;
 
 namespace {
 
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
+using cornfusion::bench::cpu_model;
+using cornfusion::bench::load_average;
+using cornfusion::bench::thread_cpu_ms;
+
+
 
 struct Stat {
   double median = 0.0;
@@ -67,24 +69,7 @@ Stat time_it(int rounds, const std::function<void()>& fn) {
   return {n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]), v.front()};
 }
 
-std::string cpu_model() {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind("model name", 0) == 0) {
-      const auto colon = line.find(':');
-      return colon == std::string::npos ? line : line.substr(colon + 2);
-    }
-  }
-  return "unknown";
-}
 
-std::string load_average() {
-  std::ifstream in("/proc/loadavg");
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return a + " " + b + " " + c;
-}
 
 void row(const char* what, const Stat& s, const Stat* baseline, const char* baseline_name = "baseline") {
   if (baseline) {

@@ -26,9 +26,15 @@
 #include "cornfusion/segmentation/oracle.hpp"
 #include "cornfusion/segmentation/yolo_segmenter.hpp"
 
+#include "bench_machine.hpp"
+
 namespace seg = cornfusion::segmentation;
 
 namespace {
+
+using cornfusion::bench::cpu_model;
+using cornfusion::bench::load_average;
+
 
 struct Stat {
   double median = 0.0;
@@ -56,24 +62,7 @@ Stat time_ms(int rounds, const std::function<void()>& fn, bool cpu = false) {
   return {n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]), v.front()};
 }
 
-std::string cpu_model() {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind("model name", 0) == 0) {
-      const auto colon = line.find(':');
-      return colon == std::string::npos ? line : line.substr(colon + 2);
-    }
-  }
-  return "unknown";
-}
 
-std::string load_average() {
-  std::ifstream in("/proc/loadavg");
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return a + " " + b + " " + c;
-}
 
 void row(const char* what, const Stat& s, double baseline_median) {
   std::printf("  %-46s %8.2f ms  (min %7.2f)  %5.1f %% of the baseline\n", what, s.median, s.min,

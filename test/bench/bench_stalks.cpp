@@ -25,30 +25,19 @@
 #include "cornfusion/stalks/fill_dbscan.hpp"
 #include "synthetic_stalks.hpp"
 
+#include "bench_machine.hpp"
+
 namespace st = cornfusion::stalks;
 namespace sy = cornfusion::stalks::testing;
 namespace fs = std::filesystem;
 
 namespace {
 
-std::string cpu_model() {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind("model name", 0) == 0) {
-      const auto colon = line.find(':');
-      return colon == std::string::npos ? line : line.substr(colon + 2);
-    }
-  }
-  return "unknown";
-}
+using cornfusion::bench::cpu_model;
+using cornfusion::bench::load_average;
 
-std::string load_average() {
-  std::ifstream in("/proc/loadavg");
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return a + " " + b + " " + c;
-}
+
+
 
 template <typename F>
 double best_ms(int repeats, F&& f) {

@@ -249,20 +249,4 @@ int run_one(const std::string& file, const std::string& out, const EvalOptions& 
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  const std::vector<std::string> words(argv + 1, argv + argc);
-  if (words.empty() || words[0] == "--help" || words[0] == "-h" || words[0] == "help") {
-    (words.empty() ? std::cerr : std::cout) << kUsage;
-    return words.empty() ? tools::kExitUsage : tools::kExitOk;
-  }
-  try {
-    tools::Args args(words);
-    return run(args);
-  } catch (const tools::UsageError& e) {
-    std::cerr << "corn eval: " << e.what() << "\n" << kUsage;
-    return tools::kExitUsage;
-  } catch (const std::exception& e) {
-    std::cerr << "corn eval: " << e.what() << "\n";
-    return tools::kExitFailure;
-  }
-}
+int main(int argc, char** argv) { return tools::run_command("corn eval", kUsage, argc, argv, true, run); }

@@ -86,20 +86,4 @@ int play(tools::Args& args) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  const std::vector<std::string> words(argv + 1, argv + argc);
-  if (!words.empty() && (words[0] == "--help" || words[0] == "-h" || words[0] == "help")) {
-    std::cout << kUsage;
-    return tools::kExitOk;
-  }
-  try {
-    tools::Args args(words);
-    return play(args);
-  } catch (const tools::UsageError& e) {
-    std::cerr << "corn play: " << e.what() << "\n" << kUsage;
-    return tools::kExitUsage;
-  } catch (const std::exception& e) {
-    std::cerr << "corn play: " << e.what() << "\n";
-    return tools::kExitFailure;
-  }
-}
+int main(int argc, char** argv) { return tools::run_command("corn play", kUsage, argc, argv, false, play); }

@@ -97,20 +97,4 @@ int record(tools::Args& args) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  const std::vector<std::string> words(argv + 1, argv + argc);
-  if (!words.empty() && (words[0] == "--help" || words[0] == "-h" || words[0] == "help")) {
-    std::cout << kUsage;
-    return tools::kExitOk;
-  }
-  try {
-    tools::Args args(words);
-    return record(args);
-  } catch (const tools::UsageError& e) {
-    std::cerr << "corn record: " << e.what() << "\n" << kUsage;
-    return tools::kExitUsage;
-  } catch (const std::exception& e) {
-    std::cerr << "corn record: " << e.what() << "\n";
-    return tools::kExitFailure;
-  }
-}
+int main(int argc, char** argv) { return tools::run_command("corn record", kUsage, argc, argv, false, record); }
