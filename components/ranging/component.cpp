@@ -9,10 +9,15 @@
 //      base_frame; leaves and stalks in input order.
 // Which points (mode):
 //   lidar: the LiDAR points; depth: the depth points;
-//   fused: both, with a fixed LiDAR weight w = lidar_weight (the confidence-fusion stage, DESIGN §5 step 11,
-//     will supply per-object weights): mean distance and centroid = w * LiDAR's + (1 - w) * depth's, hull and
-//     extremes from the union of the points. A sensor with fewer than min_points points is left out when
-//     the other has enough (w = 1 or 0, FLAG_LIDAR_ONLY / FLAG_DEPTH_ONLY).
+//   fused: both, with the LiDAR weight w: mean distance and centroid = w * LiDAR's + (1 - w) * depth's, hull
+//     and extremes from the union of the points. w = the object's confidence weight from weights_topic
+//     (MotionFusion's corn_msgs/MotionEstimate of the same stamp, DESIGN §5 step 11), or the fixed
+//     lidar_weight when weights_topic is empty, the estimate has no weight for the object (CASE_NONE: no
+//     registration, e.g. the first frame) or does not come (FLAG_FIXED_WEIGHT, counted). A sensor with fewer
+//     than min_points points is left out when the other has enough (w = 1 or 0, FLAG_LIDAR_ONLY /
+//     FLAG_DEPTH_ONLY).
+// Waiting for the weights (fused mode with weights_topic): a frame waits for the estimate of its stamp; when
+// more than max_pending_frames frames wait, the oldest goes out with the fixed weight (weights_missing).
 // Rules for bad input (counters; the stage never stops):
 //   extrinsics_missing  no /tf_static path from the input frame to base_frame: the frame is not published
 //                       (frames_dropped); from a cloud's own frame (when it differs): that sensor's points are
@@ -24,10 +29,14 @@
 //   objects_few_points       no used sensor has min_points points: published with FLAG_FEW_POINTS
 //   objects_unknown_class    neither leaf nor stalk: not published
 //   ranging_failed           range_object() threw (cannot for validated options): the object is not published
+//   objects_fixed_weight     fused with the fixed lidar_weight although weights_topic is set (FLAG_FIXED_WEIGHT)
+//   weights_missing, weights_unmatched   a frame that went out without its estimate / an estimate whose
+//                            frame had already gone out or never came (dropped after max_pending_frames)
 // Also: tf_static_transforms, frames_in, frames_out (+ frames_dropped = frames_in), leaves, stalks.
 #include <cmath>
 #include <cstdint>
 #include <exception>
+#include <map>
 #include <memory>
 #include <optional>
 #include <set>
@@ -39,10 +48,13 @@
 #include <Eigen/Geometry>
 
 #include "corn_msgs/msg/CornFeatures.h"
+#include "corn_msgs/msg/MotionEstimate.h"
 #include "corn_msgs/msg/ObjectClass.h"
 #include "corn_msgs/msg/ObjectPointsArray.h"
 #include "cornfusion/common/message_error.hpp"
 #include "cornfusion/common/point_cloud2.hpp"
+#include "cornfusion/common/time.hpp"
+#include "cornfusion/common/transform.hpp"
 #include "cornfusion/projection/transform_tree.hpp"
 #include "cornfusion/ranging/object_range.hpp"
 #include "cornfusion/runtime/registry.hpp"
@@ -57,6 +69,8 @@ struct ObjectRangingParams {
   std::string base_frame = "base_link";
   std::string mode = "fused";
   double lidar_weight = 0.5;
+  std::string weights_topic;
+  int max_pending_frames = 5;
   std::string viewing_origin = "sensor";
   double alpha_radius_m = 0.05;
   int min_points = 5;
@@ -68,8 +82,13 @@ struct ObjectRangingParams {
     p.field("base_frame", &P::base_frame, "frame of the output (x forward, y left, z up)");
     p.field("mode", &P::mode, "points ranged: fused = LiDAR and depth with lidar_weight, lidar or depth alone")
         .choices({"fused", "lidar", "depth"});
-    p.field("lidar_weight", &P::lidar_weight, "fused mode: weight of the LiDAR's distance and centroid (depth: 1 - it)")
+    p.field("lidar_weight", &P::lidar_weight,
+            "fused mode: fixed weight of the LiDAR's distance and centroid (depth: 1 - it) without confidence weights")
         .range(0.0, 1.0);
+    p.field("weights_topic", &P::weights_topic,
+            "fused mode: per-object confidence weights (corn_msgs/MotionEstimate, e.g. /fusion/motion); empty = fixed");
+    p.field("max_pending_frames", &P::max_pending_frames, "frames waiting for their weights before the fixed weight")
+        .range(1, 100);
     p.field("viewing_origin", &P::viewing_origin,
             "distances from: sensor = the origin of the input's frame (camera), base_link = base_link's origin")
         .choices({"sensor", "base_link"});
@@ -90,18 +109,6 @@ Mode parse_mode(const std::string& m) {
   if (m == "lidar") return Mode::kLidar;
   if (m == "depth") return Mode::kDepth;
   return Mode::kFused;
-}
-
-/// The rigid transform of a Transform, or nullopt if it is not one (non-finite, zero quaternion).
-std::optional<Eigen::Isometry3d> to_isometry(const geometry_msgs::msg::Transform& t) {
-  const Eigen::Quaterniond q(t.rotation().w(), t.rotation().x(), t.rotation().y(), t.rotation().z());
-  const Eigen::Vector3d p(t.translation().x(), t.translation().y(), t.translation().z());
-  const double n = q.norm();
-  if (!std::isfinite(n) || n < 1e-9 || !p.allFinite()) return std::nullopt;
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = q.normalized().toRotationMatrix();
-  T.translation() = p;
-  return T;
 }
 
 geometry_msgs::msg::Point to_point(const Eigen::Vector3d& p) {
@@ -219,14 +226,19 @@ class ObjectRanging : public runtime::Component {
                                         [this](std::shared_ptr<const tf2_msgs::msg::TFMessage> m) { on_tf(*m); });
     subscribe<corn_msgs::msg::ObjectPointsArray>(
         p_.input_topic, runtime::Qos::reliable(),
-        [this](std::shared_ptr<const corn_msgs::msg::ObjectPointsArray> m) { on_objects(*m); });
+        [this](std::shared_ptr<const corn_msgs::msg::ObjectPointsArray> m) { on_objects(std::move(m)); });
+    if (waits_for_weights()) {
+      subscribe<corn_msgs::msg::MotionEstimate>(
+          p_.weights_topic, runtime::Qos::reliable(),
+          [this](std::shared_ptr<const corn_msgs::msg::MotionEstimate> m) { on_weights(std::move(m)); });
+    }
   }
 
  private:
   void on_tf(const tf2_msgs::msg::TFMessage& m) {
     for (const auto& t : m.transforms()) {
       try {
-        const auto T = to_isometry(t.transform());
+        const auto T = common::to_isometry(t.transform());
         if (!T) throw std::invalid_argument("not a rigid transform");
         tree_.set(t.header().frame_id(), t.child_frame_id(), *T);
         count("tf_static_transforms");
@@ -237,8 +249,63 @@ class ObjectRanging : public runtime::Component {
     }
   }
 
-  void on_objects(const corn_msgs::msg::ObjectPointsArray& in) {
+  using ArrayPtr = std::shared_ptr<const corn_msgs::msg::ObjectPointsArray>;
+  using EstimatePtr = std::shared_ptr<const corn_msgs::msg::MotionEstimate>;
+
+  bool waits_for_weights() const { return mode_ == Mode::kFused && !p_.weights_topic.empty(); }
+
+  void on_objects(ArrayPtr in) {
     count("frames_in");
+    if (!waits_for_weights()) {
+      range_frame(*in, nullptr);
+      return;
+    }
+    const int64_t stamp = common::to_nanoseconds(in->header().stamp());
+    if (const auto e = estimates_.find(stamp); e != estimates_.end()) {
+      const EstimatePtr w = e->second;
+      estimates_.erase(e);
+      range_frame(*in, w.get());
+      return;
+    }
+    pending_[stamp] = std::move(in);
+    while (pending_.size() > static_cast<std::size_t>(p_.max_pending_frames)) {
+      count("weights_missing");
+      const ArrayPtr oldest = pending_.begin()->second;
+      pending_.erase(pending_.begin());
+      range_frame(*oldest, nullptr);
+    }
+  }
+
+  void on_weights(EstimatePtr w) {
+    const int64_t stamp = common::to_nanoseconds(w->header().stamp());
+    if (const auto f = pending_.find(stamp); f != pending_.end()) {
+      const ArrayPtr in = f->second;
+      pending_.erase(f);
+      range_frame(*in, w.get());
+      return;
+    }
+    estimates_[stamp] = std::move(w);
+    while (estimates_.size() > static_cast<std::size_t>(p_.max_pending_frames)) {
+      count("weights_unmatched");
+      estimates_.erase(estimates_.begin());
+    }
+  }
+
+  /// The LiDAR weight of an object from the frame's estimate, or nullopt (use the fixed one).
+  static std::optional<double> weight_of(const corn_msgs::msg::MotionEstimate* w, uint32_t id) {
+    if (w == nullptr) return std::nullopt;
+    for (const auto& o : w->objects()) {
+      if (o.instance_id() == id) {
+        if (o.fusion_case() == corn_msgs::msg::ObjectWeight_Constants::CASE_NONE || !std::isfinite(o.lidar_weight())) {
+          return std::nullopt;
+        }
+        return o.lidar_weight();
+      }
+    }
+    return std::nullopt;
+  }
+
+  void range_frame(const corn_msgs::msg::ObjectPointsArray& in, const corn_msgs::msg::MotionEstimate* weights) {
     const std::string& frame = in.header().frame_id();
     const auto T_base_in = tree_.lookup(p_.base_frame, frame);
     if (!T_base_in) {
@@ -261,7 +328,9 @@ class ObjectRanging : public runtime::Component {
       }
       const Points lidar = mode_ == Mode::kDepth ? Points{} : read(object.lidar_points(), frame, *T_base_in, "lidar");
       const Points depth = mode_ == Mode::kLidar ? Points{} : read(object.depth_points(), frame, *T_base_in, "depth");
-      const Selection s = select(mode_, lidar.size(), depth.size(), min_points, p_.lidar_weight);
+      const std::optional<double> w = weight_of(weights, object.instance_id());
+      const bool fixed = waits_for_weights() && !w;
+      const Selection s = select(mode_, lidar.size(), depth.size(), min_points, w.value_or(p_.lidar_weight));
       if (!s.lidar && !s.depth) {
         count("objects_without_points");
         continue;
@@ -269,6 +338,10 @@ class ObjectRanging : public runtime::Component {
       if (s.few) count("objects_few_points");
       try {
         auto f = make_feature(object, lidar, depth, s, min_points, ro);
+        if (fixed && s.lidar && s.depth) {
+          f.flags(static_cast<uint8_t>(f.flags() | flags::FLAG_FIXED_WEIGHT));
+          count("objects_fixed_weight");
+        }
         if (cls == classes::LEAF) {
           out.leaves().push_back(std::move(f));
           count("leaves");
@@ -326,6 +399,8 @@ class ObjectRanging : public runtime::Component {
   RangingOptions ro_;
   projection::TransformTree tree_;
   std::set<std::string> warned_frames_;
+  std::map<int64_t, ArrayPtr> pending_;
+  std::map<int64_t, EstimatePtr> estimates_;
   runtime::Publisher<corn_msgs::msg::CornFeatures> out_;
 };
 

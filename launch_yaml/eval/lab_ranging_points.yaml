@@ -1,9 +1,10 @@
 # Evaluation: ranging at the four lab measurement points (paper 3.2, Fig. 15, Tables 2-3): the robot stops 1.4,
 # 1.0, 0.6 and 0.2 m behind a corn plant 30 cm beside its line. Leaves and stalks are ranged three ways — fused,
-# LiDAR-only, depth-only (three ObjectRanging stages on the same screened points) — and the Evaluator compares
+# LiDAR-only, depth-only (three ObjectRanging stages on the same screened points; the fused one with MotionFusion's
+# confidence weights: registration per sensor against the previous frame, compared with the gyro) — and the Evaluator compares
 # each with the truth objects (mean distance and the four hull feature points), per measurement point and split
 # at 30 cm. Recognition ICP is scored too.
-#   corn eval lab_ranging_points [lidar_weight:=0.5] [seed:=2]
+#   corn eval lab_ranging_points [fusion_mode:=noise_model] [registration:=pcl_ndt] [seed:=2]
 arguments:
   seed: {default: "1", description: "field, sensor-noise and error-model seed"}
   free_running: {default: "true", description: "run sim time as fast as the graph computes"}
@@ -11,7 +12,9 @@ arguments:
   out_dir: {default: "eval/lab_ranging_points", description: "report folder"}
   segmenter: {default: "oracle", description: "segmentation backend: oracle or yolov8_onnx"}
   segmentation_params: {default: "config/segmentation/oracle.yaml", description: "the segmenter's parameter file"}
-  lidar_weight: {default: "0.5", description: "fixed LiDAR weight of the fused distance"}
+  lidar_weight: {default: "0.5", description: "fixed LiDAR weight where no confidence weight exists"}
+  fusion_mode: {default: "inverse_error", description: "confidence weights: inverse_error, paper_literal, noise_model"}
+  registration: {default: "ndt_lm", description: "registration per sensor: ndt_lm or pcl_ndt"}
   main_cluster: {default: "largest", description: "screening: an object's main cluster, largest or nearest"}
 
 include:
@@ -33,10 +36,13 @@ processes:
         parameters: {main_cluster: $(arg main_cluster)}
       - class: cornfusion::stalks::StalkClustering
         name: stalks
+      - class: cornfusion::fusion::MotionFusion
+        name: motion
+        parameters: {fusion_mode: $(arg fusion_mode), method: $(arg registration)}
       - class: cornfusion::ranging::ObjectRanging
         name: ranging_fused
         parameters: {input_topic: /stalks/objects, output_topic: /corn/features, mode: fused,
-                     lidar_weight: $(arg lidar_weight), viewing_origin: base_link}
+                     weights_topic: /fusion/motion, lidar_weight: $(arg lidar_weight), viewing_origin: base_link}
       - class: cornfusion::ranging::ObjectRanging
         name: ranging_lidar
         parameters: {input_topic: /stalks/objects, output_topic: /corn/features_lidar, mode: lidar,

@@ -1,12 +1,14 @@
 # Fusion, ranging and stalks (DESIGN §5 steps 2, 7, 12-14) in one process, after the recognition stages:
 #   /lidar/points, aligned depth, camera info, /imu/data, /leaves/checked -> FusionSync -> /fusion/sync/*
 #   -> ContourScreening -> /fusion/object_points -> StalkClustering -> /stalks/objects (one stalk per plant)
-#   -> ObjectRanging -> /corn/features; OverlayPublisher -> /overlay/image.
-# Registration (NDT-LM), the IMU comparison and the confidence weights are libraries without a stage yet
-# (docs/algorithms/fusion.md): ObjectRanging fuses the two sensors with a fixed LiDAR weight meanwhile.
+#   -> MotionFusion -> /fusion/motion (registration per sensor, IMU comparison, confidence weights),
+#                      /fusion/obstacles (fused obstacle cloud)
+#   -> ObjectRanging (fused with the weights of /fusion/motion) -> /corn/features; OverlayPublisher -> /overlay/image.
 arguments:
   ranging_mode: {default: "fused", description: "fused, lidar or depth"}
-  lidar_weight: {default: "0.5", description: "fixed LiDAR weight of the fused distance"}
+  lidar_weight: {default: "0.5", description: "fixed LiDAR weight where a frame has no confidence weights"}
+  fusion_mode: {default: "inverse_error", description: "confidence weights: inverse_error, paper_literal, noise_model"}
+  registration: {default: "ndt_lm", description: "registration per sensor: ndt_lm or pcl_ndt"}
 
 processes:
   - name: fusion
@@ -22,10 +24,14 @@ processes:
         name: screening
       - class: cornfusion::stalks::StalkClustering
         name: stalks
+      - class: cornfusion::fusion::MotionFusion
+        name: motion
+        parameters: {fusion_mode: $(arg fusion_mode), method: $(arg registration)}
       - class: cornfusion::ranging::ObjectRanging
         name: ranging
         parameters:
           input_topic: /stalks/objects
+          weights_topic: /fusion/motion
           mode: $(arg ranging_mode)
           lidar_weight: $(arg lidar_weight)
           viewing_origin: base_link   # distances as the simulator's truth measures them

@@ -12,12 +12,14 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include "corn_msgs/msg/CornFeatures.h"
+#include "corn_msgs/msg/MotionEstimate.h"
 #include "corn_msgs/msg/ObjectPointsArray.h"
 #include "cornfusion/common/point_cloud2.hpp"
 #include "cornfusion/common/time.hpp"
@@ -133,6 +135,21 @@ class Source : public cornfusion::runtime::Component {
   explicit Source(const ComponentContext& ctx) : Component(ctx) {
     objects = publisher<corn_msgs::msg::ObjectPointsArray>("/fusion/object_points", Qos::reliable());
     tf = publisher<tf2_msgs::msg::TFMessage>("/tf_static", Qos::latched());
+    weights = publisher<corn_msgs::msg::MotionEstimate>("/fusion/motion", Qos::reliable());
+  }
+  /// A MotionFusion-like estimate at t: per (id, LiDAR weight, case).
+  static corn_msgs::msg::MotionEstimate estimate(int64_t t, const std::vector<std::tuple<uint32_t, double, uint8_t>>& w) {
+    corn_msgs::msg::MotionEstimate m;
+    m.header(header(t, kOptical));
+    for (const auto& [id, lw, c] : w) {
+      corn_msgs::msg::ObjectWeight o;
+      o.instance_id(id);
+      o.lidar_weight(lw);
+      o.depth_weight(1.0 - lw);
+      o.fusion_case(c);
+      m.objects().push_back(o);
+    }
+    return m;
   }
   void publish_tf() {
     tf2_msgs::msg::TFMessage m;
@@ -157,6 +174,7 @@ class Source : public cornfusion::runtime::Component {
   }
   Publisher<corn_msgs::msg::ObjectPointsArray> objects;
   Publisher<tf2_msgs::msg::TFMessage> tf;
+  Publisher<corn_msgs::msg::MotionEstimate> weights;
 };
 
 struct Recorded {
@@ -362,6 +380,62 @@ TEST_P(RangingModeTest, SingleSensorModeRangesOnlyItsPoints) {
 
 INSTANTIATE_TEST_SUITE_P(Modes, RangingModeTest, ::testing::Values(SingleMode{"lidar", true}, SingleMode{"depth", false}),
                          [](const ::testing::TestParamInfo<SingleMode>& i) { return std::string(i.param.mode); });
+
+TEST_F(RangingComponentTest, FusedModeTakesThePerObjectWeightsOfTheFramesEstimate) {
+  start({{"weights_topic", std::string("/fusion/motion")}, {"lidar_weight", 0.5}});
+  namespace ow = corn_msgs::msg::ObjectWeight_Constants;
+  const Object l = leaf(1), s = stalk(2);
+  const auto o = options();
+  const auto fused = [&](const Object& obj, double w) {
+    const auto rl = cr::range_object(in_base(obj.lidar), o), rd = cr::range_object(in_base(obj.depth), o);
+    return w * rl.mean_forward_distance_m + (1 - w) * rd.mean_forward_distance_m;
+  };
+  // Points first, then the estimate: the frame waits for it. The stalk has no weight (CASE_NONE): fixed, flagged.
+  const int64_t t1 = kT0 + 100'000'000;
+  src_->objects.publish(Source::array(t1, {l, s}));
+  ASSERT_TRUE(Container::wait_for([&] { return count("frames_in") == 1; }, std::chrono::seconds(5)));
+  EXPECT_EQ(count("frames_out"), 0u);
+  src_->weights.publish(Source::estimate(t1, {{l.id, 0.8, ow::CASE_BOTH}, {s.id, 0.0, ow::CASE_NONE}}));
+  ASSERT_TRUE(Container::wait_for([&] { return rec_->size() == 1; }, std::chrono::seconds(5)));
+  auto m = rec_->at(0);
+  ASSERT_EQ(m->leaves().size(), 1u);
+  ASSERT_EQ(m->stalks().size(), 1u);
+  EXPECT_EQ(m->leaves()[0].lidar_weight(), 0.8);
+  EXPECT_NEAR(m->leaves()[0].mean_distance_m(), fused(l, 0.8), kTol);
+  EXPECT_EQ(m->leaves()[0].flags(), 0u);
+  EXPECT_EQ(m->stalks()[0].lidar_weight(), 0.5);
+  EXPECT_NEAR(m->stalks()[0].mean_distance_m(), fused(s, 0.5), kTol);
+  EXPECT_EQ(m->stalks()[0].flags(), flags::FLAG_FIXED_WEIGHT);
+  EXPECT_EQ(count("objects_fixed_weight"), 1u);
+  // The estimate first, then the points: matched on arrival.
+  const int64_t t2 = kT0 + 200'000'000;
+  src_->weights.publish(Source::estimate(t2, {{l.id, 0.25, ow::CASE_BOTH}, {s.id, 1.0, ow::CASE_LIDAR_ONLY}}));
+  src_->objects.publish(Source::array(t2, {l, s}));
+  ASSERT_TRUE(Container::wait_for([&] { return rec_->size() == 2; }, std::chrono::seconds(5)));
+  m = rec_->at(1);
+  EXPECT_EQ(cc::to_nanoseconds(m->header().stamp()), t2);
+  EXPECT_NEAR(m->leaves()[0].mean_distance_m(), fused(l, 0.25), kTol);
+  EXPECT_NEAR(m->stalks()[0].mean_distance_m(), fused(s, 1.0), kTol);
+  EXPECT_EQ(count("weights_missing"), 0u);
+}
+
+TEST_F(RangingComponentTest, FramesWhoseEstimateDoesNotComeGoOutWithTheFixedWeight) {
+  start({{"weights_topic", std::string("/fusion/motion")}, {"lidar_weight", 0.3}, {"max_pending_frames", int64_t{2}}});
+  const Object l = leaf(1);
+  for (int i = 1; i <= 3; ++i) src_->objects.publish(Source::array(kT0 + i * 100'000'000, {l}));
+  // The third frame pushes the first out, with the fixed weight and flagged.
+  ASSERT_TRUE(Container::wait_for([&] { return rec_->size() == 1; }, std::chrono::seconds(5)));
+  const auto m = rec_->at(0);
+  EXPECT_EQ(cc::to_nanoseconds(m->header().stamp()), kT0 + 100'000'000);
+  ASSERT_EQ(m->leaves().size(), 1u);
+  EXPECT_EQ(m->leaves()[0].lidar_weight(), 0.3);
+  EXPECT_EQ(m->leaves()[0].flags(), flags::FLAG_FIXED_WEIGHT);
+  EXPECT_EQ(count("weights_missing"), 1u);
+  // An estimate for a frame that already went out is dropped once max_pending_frames newer ones wait.
+  for (int i = 0; i < 3; ++i) src_->weights.publish(Source::estimate(kT0 + (10 + i) * 100'000'000, {}));
+  ASSERT_TRUE(Container::wait_for([&] { return count("weights_unmatched") == 1; }, std::chrono::seconds(5)));
+  EXPECT_EQ(rec_->size(), 1u);
+}
 
 TEST_F(RangingComponentTest, ViewingOriginBaseLinkMeasuresFromBaseLink) {
   start({{"mode", std::string("depth")}, {"viewing_origin", std::string("base_link")}});

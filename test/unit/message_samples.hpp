@@ -14,6 +14,7 @@
 #include "corn_msgs/msg/Instance2DPubSubTypes.h"
 #include "corn_msgs/msg/InstanceArrayPubSubTypes.h"
 #include "corn_msgs/msg/MotionEstimatePubSubTypes.h"
+#include "corn_msgs/msg/ObjectWeightPubSubTypes.h"
 #include "corn_msgs/msg/ObjectClassPubSubTypes.h"
 #include "corn_msgs/msg/ObjectPointsArrayPubSubTypes.h"
 #include "corn_msgs/msg/ObjectPointsPubSubTypes.h"
@@ -249,6 +250,16 @@ inline corn_msgs::msg::MotionEstimate sample_motion_estimate(int s) {
   m.sensors().push_back(sample_sensor_motion(s));
   m.sensors().push_back(sample_sensor_motion(s + 1));
   m.fusion_mode("inverse_error");
+  for (int i = 0; i < 2; ++i) {
+    corn_msgs::msg::ObjectWeight w;
+    w.instance_id(static_cast<uint32_t>(256 * (s + i)));
+    w.lidar_weight(0.25 + 0.5 * i);
+    w.depth_weight(0.75 - 0.5 * i);
+    w.fusion_case(corn_msgs::msg::ObjectWeight_Constants::CASE_DEPTH_ONLY);
+    m.objects().push_back(w);
+  }
+  m.base_link_motion(sample_transform(s + 3));
+  m.base_link_motion_status(corn_msgs::msg::MotionEstimate_Constants::BASE_ROTATION_ONLY);
   return m;
 }
 inline corn_msgs::msg::HullFeatures sample_hull(int s) {

@@ -51,6 +51,14 @@ CORNFUSION_CASE(corn_msgs::msg, InstanceArray, sample_instance_array)
 CORNFUSION_CASE(corn_msgs::msg, ObjectPoints, sample_object_points)
 CORNFUSION_CASE(corn_msgs::msg, ObjectPointsArray, sample_object_points_array)
 CORNFUSION_CASE(corn_msgs::msg, SensorMotion, sample_sensor_motion)
+CORNFUSION_CASE(corn_msgs::msg, ObjectWeight, [](int seed) {
+  corn_msgs::msg::ObjectWeight w;
+  w.instance_id(static_cast<uint32_t>(seed));
+  w.lidar_weight(0.125 * seed);
+  w.depth_weight(1.0 - 0.125 * seed);
+  w.fusion_case(corn_msgs::msg::ObjectWeight_Constants::CASE_LIDAR_ONLY);
+  return w;
+})
 CORNFUSION_CASE(corn_msgs::msg, MotionEstimate, sample_motion_estimate)
 CORNFUSION_CASE(corn_msgs::msg, HullFeatures, sample_hull)
 CORNFUSION_CASE(corn_msgs::msg, CornFeature, sample_corn_feature)
@@ -104,6 +112,7 @@ using AllTypes = ::testing::Types<
     Case<corn_msgs::msg::ObjectPoints, corn_msgs::msg::ObjectPointsPubSubType>,
     Case<corn_msgs::msg::ObjectPointsArray, corn_msgs::msg::ObjectPointsArrayPubSubType>,
     Case<corn_msgs::msg::SensorMotion, corn_msgs::msg::SensorMotionPubSubType>,
+    Case<corn_msgs::msg::ObjectWeight, corn_msgs::msg::ObjectWeightPubSubType>,
     Case<corn_msgs::msg::MotionEstimate, corn_msgs::msg::MotionEstimatePubSubType>,
     Case<corn_msgs::msg::HullFeatures, corn_msgs::msg::HullFeaturesPubSubType>,
     Case<corn_msgs::msg::CornFeature, corn_msgs::msg::CornFeaturePubSubType>,

@@ -43,7 +43,7 @@ struct FusionWeightsParams {
   template <typename B>
   static void describe(B& p) {
     using P = FusionWeightsParams;
-    p.field("mode", &P::mode, "fusion weights: inverse to the IMU error, the paper's eq. 19, or noise model x IMU agreement")
+    p.field("fusion_mode", &P::mode, "fusion weights: inverse to the IMU error, the paper's eq. 19, or noise model x IMU agreement")
         .choices({"inverse_error", "paper_literal", "noise_model"});
     p.field("depth_k_per_m", &P::depth_k_per_m, "noise_model: depth error sigma = k z^2 [1/m]").greater_than(0.0).max(1.0);
     p.field("lidar_sigma_near_m", &P::lidar_sigma_near_m, "noise_model: LiDAR sigma up to lidar_near_limit_m [m]")

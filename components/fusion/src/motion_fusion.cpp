@@ -1,0 +1,187 @@
+#include "cornfusion/fusion/motion_fusion.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <utility>
+
+#include "cornfusion/common/param_validator.hpp"
+
+namespace cornfusion::fusion {
+
+void validate(const MotionFusionParams& params) { common::validate_params(params, "MotionFusionParams"); }
+
+const char* to_string(SensorState state) noexcept {
+  switch (state) {
+    case SensorState::kAvailable: return "available";
+    case SensorState::kNoPrevious: return "no_previous";
+    case SensorState::kMissing: return "missing";
+    case SensorState::kFailed: return "failed";
+    case SensorState::kNoGyro: return "no_gyro";
+  }
+  return "?";
+}
+
+namespace {
+
+using Points = std::vector<Eigen::Vector3d>;
+
+/// The finite points of `in` appended to `out`; returns how many were skipped.
+std::size_t append_finite(const Points& in, Points& out) {
+  std::size_t skipped = 0;
+  for (const auto& p : in) {
+    if (p.allFinite()) {
+      out.push_back(p);
+    } else {
+      ++skipped;
+    }
+  }
+  return skipped;
+}
+
+/// |mean of points|, or NaN for none (noise_model's range; a range of ~0 is raised to 1 mm).
+double centroid_range(const Points& points) {
+  if (points.empty()) return kNaN;
+  Eigen::Vector3d s = Eigen::Vector3d::Zero();
+  for (const auto& p : points) s += p;
+  return std::max(1e-3, (s / static_cast<double>(points.size())).norm());
+}
+
+SensorEvidence evidence(const SensorMotionResult& sensor, const Points& points) {
+  SensorEvidence e;
+  e.available = sensor.state == SensorState::kAvailable && !points.empty();
+  if (e.available) {
+    e.rotation_error_rad = sensor.rotation_error_rad;
+    e.range_m = centroid_range(points);
+  }
+  return e;
+}
+
+/// Registration of one sensor and its comparison with the gyro (steps 2 and 4).
+SensorMotionResult register_sensor(const Points& previous, const Points& current, bool has_previous,
+                                   const std::optional<Eigen::Quaterniond>& q_imu, const MotionFusionParams& params) {
+  SensorMotionResult r;
+  r.num_points = current.size();
+  if (!has_previous) {
+    r.state = SensorState::kNoPrevious;
+    return r;
+  }
+  if (previous.empty() || current.empty()) {
+    r.state = SensorState::kMissing;
+    return r;
+  }
+  Eigen::Isometry3d guess = Eigen::Isometry3d::Identity();
+  if (params.initial_guess == "imu" && q_imu) guess.linear() = q_imu->toRotationMatrix();
+  r.registration = register_points(previous, current, guess, params);
+  const RegistrationStatus st = r.registration->status;
+  const bool converged = st == RegistrationStatus::kOk || (params.accept_degenerate && st == RegistrationStatus::kDegenerate);
+  if (q_imu) {
+    const Eigen::Matrix3d R_reg = r.registration->T_target_source.linear();
+    const Eigen::Matrix3d R_imu = q_imu->toRotationMatrix();
+    r.rotation_error_rad = rotation_error_rad(R_reg, R_imu);
+    const Eigen::AngleAxisd aa(R_imu.transpose() * R_reg);
+    r.rotation_error_vector_rad = aa.angle() * aa.axis();
+  }
+  r.state = !converged ? SensorState::kFailed : (q_imu ? SensorState::kAvailable : SensorState::kNoGyro);
+  return r;
+}
+
+}  // namespace
+
+FrameFusion::FrameFusion(MotionFusionParams params) : params_(std::move(params)) { validate(params_); }
+
+void FrameFusion::reset() {
+  previous_stamp_s_.reset();
+  previous_lidar_.clear();
+  previous_depth_.clear();
+}
+
+FrameFusionResult FrameFusion::process(const FusionFrame& frame) {
+  FrameFusionResult out;
+
+  // Interval to the previous frame.
+  if (previous_stamp_s_) {
+    if (!(frame.stamp_s > *previous_stamp_s_)) {
+      out.time_reset = true;
+      reset();
+    } else if (frame.stamp_s - *previous_stamp_s_ > params_.max_interval_s) {
+      out.gap = true;
+      out.previous_stamp_s = *previous_stamp_s_;
+    } else {
+      out.has_previous = true;
+      out.previous_stamp_s = *previous_stamp_s_;
+    }
+  }
+
+  // Step 1: the points, depth downsampled per object.
+  VoxelNearestParams vp;
+  vp.leaf_size_m = params_.depth_voxel_m;
+  std::vector<Points> lidar_per_object(frame.objects.size()), depth_per_object(frame.objects.size());
+  Points lidar_all, depth_all;
+  for (std::size_t i = 0; i < frame.objects.size(); ++i) {
+    const FusionObject& o = frame.objects[i];
+    out.num_non_finite_points += append_finite(o.lidar_m, lidar_per_object[i]);
+    VoxelNearestResult d = voxel_nearest_downsample(o.depth_m, vp);
+    out.num_non_finite_points += d.num_non_finite;
+    depth_per_object[i] = std::move(d.points);
+    lidar_all.insert(lidar_all.end(), lidar_per_object[i].begin(), lidar_per_object[i].end());
+    depth_all.insert(depth_all.end(), depth_per_object[i].begin(), depth_per_object[i].end());
+  }
+
+  // Step 3: the gyro over the interval, in F.
+  std::optional<Eigen::Quaterniond> q_imu;
+  if (out.has_previous && !frame.gyro.empty()) {
+    out.gyro = integrate_gyro(frame.gyro, out.previous_stamp_s, frame.stamp_s, params_);
+    if (out.gyro->status == GyroStatus::kOk && frame.imu_extrinsics_known) {
+      q_imu = rotate_into_frame(frame.R_frame_imu, out.gyro->q_begin_end);
+      out.q_imu_in_frame = *q_imu;
+    }
+  }
+
+  // Steps 2 and 4: registration per sensor, compared with the gyro.
+  out.lidar = register_sensor(previous_lidar_, lidar_all, out.has_previous, q_imu, params_);
+  out.depth = register_sensor(previous_depth_, depth_all, out.has_previous, q_imu, params_);
+
+  // Step 5: weights of the frame and of each object.
+  out.frame_weights = compute_fusion_weights(evidence(out.lidar, lidar_all), evidence(out.depth, depth_all), params_);
+  out.lidar.weight = out.frame_weights.lidar;
+  out.depth.weight = out.frame_weights.depth;
+  out.objects.reserve(frame.objects.size());
+  for (std::size_t i = 0; i < frame.objects.size(); ++i) {
+    ObjectWeightResult w;
+    w.id = frame.objects[i].id;
+    w.weights = compute_fusion_weights(evidence(out.lidar, lidar_per_object[i]), evidence(out.depth, depth_per_object[i]),
+                                       params_);
+    // Step 7: the object's share of the fused cloud.
+    const WeightedCloud c = fuse_clouds(lidar_per_object[i], depth_per_object[i], w.weights);
+    for (std::size_t k = 0; k < c.points.size(); ++k) {
+      out.fused_cloud.push_back({c.points[k], c.weights[k], static_cast<uint8_t>(k < c.num_lidar ? 0 : 1), w.id});
+    }
+    out.objects.push_back(w);
+  }
+
+  // Step 6: the frame's motion.
+  const auto registered = [](const SensorMotionResult& s) {
+    return (s.state == SensorState::kAvailable || s.state == SensorState::kNoGyro) && s.registration;
+  };
+  const bool reg_l = registered(out.lidar), reg_d = registered(out.depth);
+  if (reg_l || reg_d) {
+    double wl = reg_l && reg_d ? (out.frame_weights.fusion_case == FusionCase::kNone ? 0.5 : out.frame_weights.lidar)
+                               : (reg_l ? 1.0 : 0.0);
+    const Eigen::Isometry3d Tl = reg_l ? out.lidar.registration->T_target_source : Eigen::Isometry3d::Identity();
+    const Eigen::Isometry3d Td = reg_d ? out.depth.registration->T_target_source : Eigen::Isometry3d::Identity();
+    out.motion.translation() = wl * Tl.translation() + (1.0 - wl) * Td.translation();
+    out.motion.linear() = q_imu ? q_imu->toRotationMatrix() : (wl >= 0.5 ? Tl.linear() : Td.linear());
+    out.motion_state = MotionState::kRegistered;
+  } else if (q_imu) {
+    out.motion.linear() = q_imu->toRotationMatrix();
+    out.motion_state = MotionState::kRotationOnly;
+  }
+
+  previous_stamp_s_ = frame.stamp_s;
+  previous_lidar_ = std::move(lidar_all);
+  previous_depth_ = std::move(depth_all);
+  return out;
+}
+
+}  // namespace cornfusion::fusion
