@@ -14,7 +14,10 @@
 //   bad_intrinsics, malformed_instances_<code>, instance_mismatch -> an ObjectPointsArray without objects;
 //   frame_incomplete / frame_late_part / frame_duplicate_part (stamp joiner), bad_transform (a /tf_static entry
 //   that is not a rigid transform). Also: tf_static_transforms (entries taken), lidar_behind_camera,
-//   lidar_outside_fov, lidar_points_occluded, *_points_dropped_by_clustering, frames_in / frames_out.
+//   lidar_outside_fov, lidar_points_occluded, *_points_dropped_by_clustering, frames_in / frames_out,
+//   objects_depth_unmeasured / depth_points_dropped_unmeasured (an object with valid depth on less than
+//   min_depth_coverage of its contour interior: its depth points are dropped, its LiDAR points counted as on depth
+//   holes, not as clustered away).
 #include <cmath>
 #include <memory>
 #include <optional>
@@ -191,7 +194,12 @@ class ContourScreening : public runtime::Component {
       count("lidar_points_occluded", o.lidar_occluded);
       count("lidar_points_dropped_by_clustering", o.lidar_inside - o.lidar_occluded - o.lidar_points_m.size() -
                                                      (p_.lidar_keep_on_depth_hole ? 0 : o.lidar_on_depth_hole));
-      count("depth_points_dropped_by_clustering", o.depth_inside - o.depth_points_m.size());
+      if (o.depth_unmeasured) {
+        count("objects_depth_unmeasured");
+        count("depth_points_dropped_unmeasured", o.depth_inside);
+      } else {
+        count("depth_points_dropped_by_clustering", o.depth_inside - o.depth_points_m.size());
+      }
       out.objects().push_back(std::move(m));
     }
     publish(std::move(out));

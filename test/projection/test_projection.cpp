@@ -605,6 +605,90 @@ TEST(Screening, MetricDepthAndNoDepthImage) {
   EXPECT_TRUE(none.objects[0].depth_points_m.empty());
 }
 
+// lab_ranging_points point 1: a leaf nearer than the depth camera's near limit has no valid depth, and the LiDAR
+// does not hit it; its contour, 2 px too wide on one side (the segmentation's boundary error), lets in a strip
+// of the wall 3 m behind. The depth there and the LiDAR points on it agree, so the occlusion check keeps them
+// and the main cluster is the wall: the leaf would be ranged 3 m away.
+TEST(Screening, ObjectTheDepthCameraDidNotMeasureGetsNoPointsFromBeyondItsEdge) {
+  Scene s;
+  s.depth(cv::Rect(200, 150, 101, 101)).setTo(0);  // the leaf, nearer than the near limit
+  s.instances.instances[0].contours = {{{200, 150}, {302, 150}, {302, 250}, {200, 250}}};
+  // Stride-2 grid in the contour: u = 200..302 (52) x v = 150..250 (51); valid: the wall strip u = 302 (51).
+  // Its interior (2 px in from the outline): u = 202..300 (50) x v = 152..248 (49), none valid.
+  const std::size_t strip = 51u, interior = 50u * 49u;
+  // LiDAR points on the wall, 3 m away: along the strip (u = 302, every 10th row) and behind the leaf (u = 250).
+  std::vector<Eigen::Vector3f> pts;
+  for (int u : {302, 250}) {
+    for (int v = 150; v <= 250; v += 10) {
+      const Eigen::Vector2d xn = cp::undistort(s.cam, {u, v});
+      pts.emplace_back(3.0f * static_cast<float>(xn.x()), 3.0f * static_cast<float>(xn.y()), 3.0f);
+    }
+  }
+  const cp::DepthRays rays(s.cam);
+  const auto lidar = cp::project_points(pts, Eigen::Isometry3d::Identity(), s.cam);
+  ASSERT_EQ(lidar.pixels_px.size(), 22u);
+
+  // Without the coverage rule (min_depth_coverage 0): the wall strip is what the leaf gets, from both sensors.
+  cp::ScreeningParams off;
+  off.min_depth_coverage = 0.0;
+  const auto before = cp::screen(lidar, s.depth, rays, s.instances, off).objects.at(0);
+  EXPECT_FALSE(before.depth_unmeasured);
+  EXPECT_EQ(before.depth_interior_pixels, 0u);  // not computed with the rule off
+  EXPECT_EQ(before.depth_inside, strip);
+  ASSERT_EQ(before.depth_points_m.size(), strip);  // 15 mm apart at 3 m: one cluster above depth_min_points
+  for (const auto& q : before.depth_points_m) EXPECT_NEAR(q.z(), 3.0f, 1e-6f);
+  EXPECT_EQ(before.lidar_on_depth_hole, 11u);  // the points behind the leaf
+  EXPECT_EQ(before.lidar_occluded, 0u);         // the strip's 11: the depth agrees with them
+  // 10 rows apart at 3 m (75 mm > 5 cm) each is its own cluster; the main one (tie: the first) is one point.
+  ASSERT_EQ(before.lidar_points_m.size(), 1u);
+  EXPECT_NEAR(before.lidar_points_m[0].z(), 3.0f, 1e-6f);
+
+  // With it (defaults): valid depth on 0 of the 2450 interior pixels (< 5 %): the depth camera did not measure it.
+  const auto after = cp::screen(lidar, s.depth, rays, s.instances, cp::ScreeningParams{}).objects.at(0);
+  EXPECT_TRUE(after.depth_unmeasured);
+  EXPECT_EQ(after.depth_interior_pixels, interior);
+  EXPECT_EQ(after.depth_interior_valid, 0u);
+  EXPECT_EQ(after.depth_inside, strip);  // counted, then dropped
+  EXPECT_TRUE(after.depth_points_m.empty());
+  EXPECT_EQ(after.lidar_inside, 22u);
+  EXPECT_EQ(after.lidar_on_depth_hole, 22u);  // no depth vouches for any of them
+  EXPECT_EQ(after.lidar_occluded, 0u);
+  EXPECT_TRUE(after.lidar_points_m.empty());
+  EXPECT_TRUE(after.lidar_source_index.empty());
+  // lidar_keep_on_depth_hole keeps them all, as it keeps any point on a depth hole.
+  cp::ScreeningParams keep;
+  keep.lidar_keep_on_depth_hole = true;
+  keep.cluster = false;
+  EXPECT_EQ(cp::screen(lidar, s.depth, rays, s.instances, keep).objects.at(0).lidar_points_m.size(), 22u);
+
+  // Even with a rim of 2 px all round (the contour grown by 2 px): 0 valid in the interior, as before.
+  auto grown = s.instances;
+  grown.instances[0].contours = {{{198, 148}, {302, 148}, {302, 252}, {198, 252}}};
+  const auto wide = cp::screen(lidar, s.depth, rays, grown, cp::ScreeningParams{}).objects.at(0);
+  EXPECT_EQ(wide.depth_interior_pixels, 51u * 51u);  // u = 200..300 x v = 150..250: the leaf itself
+  EXPECT_EQ(wide.depth_interior_valid, 0u);
+  EXPECT_TRUE(wide.depth_unmeasured);
+  EXPECT_TRUE(wide.depth_points_m.empty());
+  EXPECT_TRUE(wide.lidar_points_m.empty());
+
+  // Half of the leaf beyond the near limit (v >= 200 at 1 m): 25 x 50 of the interior valid (51 %), measured; it
+  // keeps its own depth points.
+  s.depth(cv::Rect(200, 200, 101, 51)).setTo(1000);
+  const auto half = cp::screen(lidar, s.depth, rays, s.instances, cp::ScreeningParams{}).objects.at(0);
+  EXPECT_FALSE(half.depth_unmeasured);
+  EXPECT_EQ(half.depth_interior_valid, 25u * 50u);
+  EXPECT_EQ(half.depth_inside, strip + 51u * 26u);  // rows 200..250: 26 on the grid, u = 200..300: 51
+  EXPECT_EQ(half.depth_points_m.size(), 51u * 26u);  // the main cluster: the leaf half, not the strip
+  for (const auto& q : half.depth_points_m) EXPECT_NEAR(q.z(), 1.0f, 1e-6f);
+  // The LiDAR's wall points behind the leaf half are occluded there (the camera sees the leaf at 1 m).
+  EXPECT_EQ(half.lidar_occluded, 6u);  // u = 250, v = 200..250
+
+  // The threshold is validated.
+  cp::ScreeningParams bad;
+  bad.min_depth_coverage = 1.5;
+  EXPECT_EQ(code_of([&] { cp::screen({}, s.depth, rays, s.instances, bad); }), ProjectionErrorCode::kBadParameter);
+}
+
 // ---- transform tree ---------------------------------------------------------------------------------
 
 Eigen::Isometry3d pose(double x, double y, double z, double yaw) {

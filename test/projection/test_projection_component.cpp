@@ -289,6 +289,28 @@ TEST_F(ScreeningComponentTest, KeepsTheLeafPointsOfBothSensors) {
   EXPECT_EQ(o.lidar_points().header().frame_id(), "camera_color_optical_frame");
 }
 
+TEST_F(ScreeningComponentTest, ALeafTheDepthCameraDidNotMeasureGetsNoPointsAndIsCounted) {
+  start(false);
+  // The leaf nearer than the near limit (no depth on it), its contour 2 px too wide on the left: the wall shows
+  // in columns 68-69 (stride 2: u = 68, v = 50..70, 11 valid pixels at 3 m).
+  Scene s = scene_;
+  s.depth_mm(cv::Rect(70, 50, 21, 21)).setTo(0);
+  src_->frame(s, kT0 + 100'000'000, [](auto&, auto&, auto&, auto& ia) {
+    for (auto& p : ia.instances()[0].contours()[0].points()) p.x(p.x() < 80.0f ? 68.0f : p.x());
+  });
+  ASSERT_TRUE(wait_out(1));
+  const auto m = rec_->at(0);
+  ASSERT_EQ(m->objects().size(), 1u);
+  EXPECT_EQ(m->objects()[0].instance_id(), 7u);
+  EXPECT_TRUE(points(m->objects()[0].lidar_points()).empty());
+  EXPECT_TRUE(points(m->objects()[0].depth_points()).empty());
+  EXPECT_EQ(count("objects_depth_unmeasured"), 1u);
+  EXPECT_EQ(count("depth_points_dropped_unmeasured"), 11u);
+  EXPECT_EQ(count("depth_points_dropped_by_clustering"), 0u);
+  EXPECT_EQ(count("lidar_points_dropped_by_clustering"), 0u);  // all counted as on depth holes
+  EXPECT_EQ(count("frames_out"), 1u);
+}
+
 TEST_F(ScreeningComponentTest, BadInputsAreCountedAndTheStageGoesOn) {
   start(false);
   int64_t t = kT0;

@@ -4,6 +4,9 @@
 // simulator labels every LiDAR point with what it hit, so the screened points can be checked against the
 // truth: the projection puts co-visible points on the camera's object; clustering (the paper's step) raises the
 // share of screened points on their own object, the occlusion check (ours) raises it to almost all.
+// lab_ranging_points point 1: a leaf nearer than the depth camera's near limit, contoured 1 px too wide, gets no
+// points from the background its contour lets in (the depth-coverage rule, ours).
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -138,6 +141,114 @@ TEST(ProjectionOnTheSimulator, ScreenedLidarPointsBelongToTheirObjects) {
   std::size_t with_depth = 0;
   for (const auto& o : r.objects) with_depth += o.depth_points_m.empty() ? 0 : 1;
   EXPECT_GT(with_depth, instances.instances.size() / 2);
+}
+
+/// config/scenarios/lab_ranging_points.yaml (the lab floor, one plant 30 cm beside the line, four stops).
+cs::SimulationParams lab_ranging_points() {
+  cs::SimulationParams p;
+  p.scenario = "lab_ranging_points";
+  p.first_plant_x_m = 0.0;
+  p.single_plant_y_m = 0.30;
+  p.stalk_tilt_max_deg = 2.0;
+  p.soil_unevenness_m = 0.0;
+  p.soil_ridge_height_m = 0.0;
+  p.soil_clod_density_per_m2 = 0.0;
+  p.soil_margin_m = 3.0;
+  p.wobble_roll_deg = 0.1;
+  p.wobble_pitch_deg = 0.1;
+  p.wobble_yaw_deg = 0.05;
+  p.wobble_heave_m = 0.0;
+  p.speed_mps = 0.1;
+  p.start_x_m = -2.2;
+  p.sites_x_m = {-1.6, -1.2, -0.8, -0.4};
+  p.site_ids = {4, 3, 2, 1};
+  p.site_dwell_s = 2.0;
+  p.sun_irradiance = 0.0;
+  p.ambient = 0.9;
+  p.camera_shadows = false;
+  p.lighting_changes = false;
+  return p;
+}
+
+TEST(ProjectionOnTheSimulator, LeafNearerThanTheDepthNearLimitGetsNoBackgroundPoints) {
+  const cs::SimulationParams sp = lab_ranging_points();
+  cs::Simulation sim(sp);
+  // Standing at point 1 (the last stop): a LiDAR sweep and the camera frame of its stamp.
+  const double t_s = sim.trajectory().stop_arrival_s(3) + 1.0;
+  const auto sweep_k = static_cast<int64_t>(std::ceil(t_s * sp.lidar_rate_hz));
+  const auto frame_k = static_cast<int64_t>(std::llround(static_cast<double>(sweep_k) / sp.lidar_rate_hz * sp.camera_rate_hz));
+  const cs::CameraShot shot = sim.camera_frame(frame_k);
+  const cs::LidarSweep sweep = sim.lidar_sweep(sweep_k);
+  ASSERT_EQ(shot.t_ns, sweep.t_start_ns);
+  ASSERT_EQ(shot.state.site, 1u);
+  const cs::PinholeIntrinsics& k = sim.camera()->intrinsics();
+  cc::CameraIntrinsics ci;
+  ci.width = static_cast<uint32_t>(k.width);
+  ci.height = static_cast<uint32_t>(k.height);
+  ci.fx_px = k.fx_px;
+  ci.fy_px = k.fy_px;
+  ci.cx_px = k.cx_px;
+  ci.cy_px = k.cy_px;
+  const cp::CameraModel cam = cp::make_camera_model(ci);
+
+  // The scene: one leaf in view, at the image border; all of it nearer than the D435's 0.3 m (no depth), and
+  // no LiDAR beam hits it (the LiDAR's leaf returns are outside the camera's view).
+  const cc::InstanceSet truth = truth_instances(sim, shot.frame.instance_id, 150);
+  ASSERT_EQ(truth.instances.size(), 1u);
+  const uint32_t leaf = truth.instances[0].id;
+  ASSERT_EQ(sim.instance_class(leaf), cs::kClassLeaf);
+  const cv::Mat mask = shot.frame.instance_id == static_cast<int32_t>(leaf);
+  double z_max = 0.0;
+  cv::minMaxLoc(shot.frame.true_depth_m, nullptr, &z_max, nullptr, nullptr, mask);
+  EXPECT_LT(z_max, sp.depth_min_m);
+  int valid_on_leaf = 0;
+  for (int v = 0; v < mask.rows; ++v) {
+    for (int u = 0; u < mask.cols; ++u) valid_on_leaf += mask.at<uint8_t>(v, u) != 0 && shot.frame.depth_mm.at<uint16_t>(v, u) != 0;
+  }
+  EXPECT_EQ(valid_on_leaf, 0);
+  EXPECT_EQ(std::count(sweep.scan.instance_id.begin(), sweep.scan.instance_id.end(), leaf), 0);
+
+  // Its contour traced from the mask grown by 1 px: a segmenter's boundary error lets in a rim of the floor.
+  cv::Mat grown;
+  cv::dilate(mask, grown, cv::getStructuringElement(cv::MORPH_RECT, {3, 3}));
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(grown, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  cc::InstanceSet instances = truth;
+  instances.instances[0].contours.clear();
+  for (const auto& c : contours) {
+    cc::Contour f;
+    for (const auto& q : c) f.emplace_back(static_cast<float>(q.x), static_cast<float>(q.y));
+    instances.instances[0].contours.push_back(std::move(f));
+  }
+
+  std::vector<Eigen::Vector3f> points;
+  for (std::size_t i = 0; i < sweep.scan.size(); ++i) points.emplace_back(sweep.scan.x_m[i], sweep.scan.y_m[i], sweep.scan.z_m[i]);
+  const cp::ImagePoints img = cp::project_points(points, sim.published_extrinsics().T_camera_optical_lidar, cam);
+  const cp::DepthRays rays(cam);
+
+  // Without the coverage rule: what the leaf gets is floor, metres behind it.
+  cp::ScreeningParams off;
+  off.min_depth_coverage = 0.0;
+  const cp::ObjectScreening before = cp::screen(img, shot.frame.depth_mm, rays, instances, off).objects.at(0);
+  std::printf("point 1: leaf %u, true Z_C <= %.3f m; without the rule %zu LiDAR points (%zu in the contour), %zu depth "
+              "points (%zu valid in the contour) kept\n", leaf, z_max, before.lidar_points_m.size(), before.lidar_inside,
+              before.depth_points_m.size(), before.depth_inside);
+  ASSERT_GT(before.lidar_points_m.size() + before.depth_points_m.size(), 0u);
+  for (uint32_t i : before.lidar_source_index) EXPECT_EQ(sim.instance_class(sweep.scan.instance_id[i]), cs::kClassSoil);
+  // Floor metres behind the leaf (the nearest floor in view is ~0.9 m from the camera).
+  for (const auto& q : before.lidar_points_m) EXPECT_GT(q.z(), z_max + 0.5);
+  for (const auto& q : before.depth_points_m) EXPECT_GT(q.z(), z_max + 0.5);
+
+  // With it (defaults): the interior has (nearly) no valid depth; the depth camera did not measure the leaf.
+  const cp::ObjectScreening after = cp::screen(img, shot.frame.depth_mm, rays, instances, cp::ScreeningParams{}).objects.at(0);
+  std::printf("with it: interior %zu grid px, %zu valid\n", after.depth_interior_pixels, after.depth_interior_valid);
+  ASSERT_GT(after.depth_interior_pixels, 1000u);
+  EXPECT_LT(static_cast<double>(after.depth_interior_valid),
+            0.1 * cp::ScreeningParams{}.min_depth_coverage * static_cast<double>(after.depth_interior_pixels));
+  EXPECT_TRUE(after.depth_unmeasured);
+  EXPECT_TRUE(after.lidar_points_m.empty());
+  EXPECT_TRUE(after.depth_points_m.empty());
+  EXPECT_EQ(after.lidar_on_depth_hole, after.lidar_inside);
 }
 
 }  // namespace

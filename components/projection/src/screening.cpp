@@ -55,6 +55,59 @@ std::size_t keep_main_cluster(std::vector<Eigen::Vector3f>& points, std::vector<
   return clusters.size();
 }
 
+/// Depth coverage of an object's interior: its pixels farther than `rim_px` (Chebyshev) from any pixel outside
+/// its spans, taken on the stride grid; `valid` counts those with a depth measurement.
+struct InteriorCoverage {
+  std::size_t grid = 0;
+  std::size_t valid = 0;
+};
+
+InteriorCoverage interior_coverage(const std::vector<PixelSpan>& spans, const cv::Mat& depth, int stride, int rim_px,
+                                   float lo, float hi) {
+  InteriorCoverage c;
+  if (spans.empty()) return c;
+  int x0 = spans.front().x_begin, x1 = spans.front().x_end, y0 = spans.front().y, y1 = y0;
+  for (const PixelSpan& s : spans) {
+    x0 = std::min(x0, s.x_begin);
+    x1 = std::max(x1, s.x_end);
+    y0 = std::min(y0, s.y);
+    y1 = std::max(y1, s.y);
+  }
+  const int w = x1 - x0 + 1, h = y1 - y0 + 1;
+  if (w <= 2 * rim_px || h <= 2 * rim_px) return c;
+  cv::Mat in(h, w, CV_8UC1, cv::Scalar(0));
+  for (const PixelSpan& s : spans) in.row(s.y - y0).colRange(s.x_begin - x0, s.x_end - x0 + 1).setTo(1);
+  // Erosion by a (2 rim + 1)^2 square, separably: a row pass, then a column pass (sliding counts of outside pixels).
+  cv::Mat rows(h, w, CV_8UC1, cv::Scalar(0));
+  for (int y = 0; y < h; ++y) {
+    const uint8_t* a = in.ptr<uint8_t>(y);
+    uint8_t* b = rows.ptr<uint8_t>(y);
+    int outside = 0;  // outside pixels in [x - rim, x + rim], beyond the box counting as outside
+    for (int x = -rim_px; x <= rim_px; ++x) outside += (x < 0 || x >= w || !a[x]) ? 1 : 0;
+    for (int x = 0; x < w; ++x) {
+      b[x] = outside == 0 ? 1 : 0;
+      const int leave = x - rim_px, enter = x + rim_px + 1;
+      outside -= (leave < 0 || !a[leave]) ? 1 : 0;
+      outside += (enter >= w || !a[enter]) ? 1 : 0;
+    }
+  }
+  for (int x = 0; x < w; ++x) {
+    int outside = 0;
+    for (int y = -rim_px; y <= rim_px; ++y) outside += (y < 0 || y >= h || !rows.at<uint8_t>(y, x)) ? 1 : 0;
+    for (int y = 0; y < h; ++y) {
+      const int u = x0 + x, v = y0 + y;
+      if (outside == 0 && u % stride == 0 && v % stride == 0) {
+        ++c.grid;
+        c.valid += depth_m(depth, u, v, lo, hi) > 0.0f ? 1 : 0;
+      }
+      const int leave = y - rim_px, enter = y + rim_px + 1;
+      outside -= (leave < 0 || !rows.at<uint8_t>(leave, x)) ? 1 : 0;
+      outside += (enter >= h || !rows.at<uint8_t>(enter, x)) ? 1 : 0;
+    }
+  }
+  return c;
+}
+
 /// The contour's bounding box (empty contour: an empty box at the origin).
 cv::Rect2f bounds(const common::Contour& c) {
   if (c.empty()) return {};
@@ -77,6 +130,8 @@ void validate(const ScreeningParams& p) {
   if (!(p.depth_max_m > p.depth_min_m)) throw bad_param("depth_max_m: must be > depth_min_m");
   in_range(p.depth_stride_px, 1, 64, "depth_stride_px");
   in_range(p.lidar_occlusion_gate_m, 0.0, 10.0, "lidar_occlusion_gate_m");
+  in_range(p.min_depth_coverage, 0.0, 1.0, "min_depth_coverage");
+  in_range(p.depth_rim_px, 0, 64, "depth_rim_px");
   try {
     main_cluster_rule(p.main_cluster);
   } catch (const std::invalid_argument& e) {
@@ -126,6 +181,8 @@ ScreeningResult screen(const ImagePoints& lidar, const cv::Mat& depth, const Dep
     }
   }
   const bool occlusion_check = gate > 0.0f && result.depth_valid_pixels > 0;
+  // The depth-coverage rule needs a depth image with valid pixels too (all zero: a failed camera, not near objects).
+  const bool coverage_check = p.min_depth_coverage > 0.0 && result.depth_valid_pixels > 0;
   // Marks the depth pixels already taken for the current instance (several contours may overlap).
   std::vector<uint32_t> mark(depth.empty() ? 0 : static_cast<std::size_t>(cam.width) * static_cast<std::size_t>(cam.height), 0);
 
@@ -137,6 +194,40 @@ ScreeningResult screen(const ImagePoints& lidar, const cv::Mat& depth, const Dep
     o.object_class = in.object_class;
     if (in.contours.empty()) ++result.instances_without_contour;
 
+    // Depth: pixels of the stride grid in any contour.
+    if (!depth.empty()) {
+      const auto stamp = static_cast<uint32_t>(n + 1);
+      std::vector<PixelSpan> spans;
+      for (const auto& c : in.contours) {
+        const std::vector<PixelSpan> cs = polygon_spans(c, cam.width, cam.height);
+        if (coverage_check) spans.insert(spans.end(), cs.begin(), cs.end());
+        for (const PixelSpan& s : cs) {
+          if (s.y % stride != 0) continue;
+          const int x0 = ((s.x_begin + stride - 1) / stride) * stride;
+          for (int u = x0; u <= s.x_end; u += stride) {
+            const std::size_t k = static_cast<std::size_t>(s.y) * static_cast<std::size_t>(cam.width) + static_cast<std::size_t>(u);
+            if (mark[k] == stamp) continue;
+            mark[k] = stamp;
+            const float z = depth_m(depth, u, s.y, lo, hi);
+            if (z <= 0.0f) continue;
+            const Eigen::Vector2f r = rays.ray(u, s.y);
+            o.depth_points_m.emplace_back(z * r.x(), z * r.y(), z);
+          }
+        }
+      }
+      // Depth coverage of the interior (the rim a boundary error lets in left out): an object the depth camera did
+      // not measure has its valid pixels only there, and they, and the LiDAR points agreeing with them, are not it.
+      if (coverage_check) {
+        const InteriorCoverage ic = interior_coverage(spans, depth, stride, p.depth_rim_px, lo, hi);
+        o.depth_interior_pixels = ic.grid;
+        o.depth_interior_valid = ic.valid;
+        o.depth_unmeasured = ic.grid >= static_cast<std::size_t>(p.depth_min_points) &&
+                             static_cast<double>(ic.valid) < p.min_depth_coverage * static_cast<double>(ic.grid);
+      }
+    }
+    o.depth_inside = o.depth_points_m.size();
+    if (o.depth_unmeasured) o.depth_points_m.clear();
+
     // LiDAR: points whose pixel is in any contour (bounding-box prefilter per contour).
     std::vector<cv::Rect2f> boxes;
     for (const auto& c : in.contours) boxes.push_back(bounds(c));
@@ -147,7 +238,10 @@ ScreeningResult screen(const ImagePoints& lidar, const cv::Mat& depth, const Dep
         if (px.x() < b.x - 1e-3f || px.y() < b.y - 1e-3f || px.x() > b.x + b.width + 1e-3f || px.y() > b.y + b.height + 1e-3f) continue;
         if (inside_polygon(in.contours[c], px.x(), px.y())) {
           ++o.lidar_inside;
-          if (occlusion_check) {
+          if (occlusion_check && o.depth_unmeasured) {
+            ++o.lidar_on_depth_hole;
+            if (!p.lidar_keep_on_depth_hole) break;
+          } else if (occlusion_check) {
             const int u = std::clamp(static_cast<int>(std::lround(px.x())), 0, cam.width - 1);
             const int v = std::clamp(static_cast<int>(std::lround(px.y())), 0, cam.height - 1);
             const float zd = depth_m(depth, u, v, lo, hi);
@@ -165,27 +259,6 @@ ScreeningResult screen(const ImagePoints& lidar, const cv::Mat& depth, const Dep
         }
       }
     }
-
-    // Depth: pixels of the stride grid in any contour.
-    if (!depth.empty()) {
-      const auto stamp = static_cast<uint32_t>(n + 1);
-      for (const auto& c : in.contours) {
-        for (const PixelSpan& s : polygon_spans(c, cam.width, cam.height)) {
-          if (s.y % stride != 0) continue;
-          const int x0 = ((s.x_begin + stride - 1) / stride) * stride;
-          for (int u = x0; u <= s.x_end; u += stride) {
-            const std::size_t k = static_cast<std::size_t>(s.y) * static_cast<std::size_t>(cam.width) + static_cast<std::size_t>(u);
-            if (mark[k] == stamp) continue;
-            mark[k] = stamp;
-            const float z = depth_m(depth, u, s.y, lo, hi);
-            if (z <= 0.0f) continue;
-            const Eigen::Vector2f r = rays.ray(u, s.y);
-            o.depth_points_m.emplace_back(z * r.x(), z * r.y(), z);
-          }
-        }
-      }
-    }
-    o.depth_inside = o.depth_points_m.size();
 
     if (p.cluster) {
       o.lidar_clusters = keep_main_cluster(o.lidar_points_m, &o.lidar_source_index, p.lidar_cluster_tolerance_m,

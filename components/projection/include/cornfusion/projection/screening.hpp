@@ -9,6 +9,12 @@
 // Occlusion check (ours, not the paper's): a LiDAR point in a contour is kept only if the depth image agrees
 // at its pixel (|Z_C - z| <= lidar_occlusion_gate_m) or has no value there (lidar_keep_on_depth_hole). The check
 // needs a depth image with valid pixels: without one (missing, all zero) every LiDAR point in a contour stays.
+// Depth coverage (ours): an object whose contour interior (its pixels more than depth_rim_px from its outline, on
+// the stride grid) holds a valid depth on less than min_depth_coverage of its pixels is one the depth camera did
+// not measure (nearer than its near limit, black, edge-on). Its valid pixels are then the rim a boundary error of
+// the segmentation lets in (soil, plants behind), and so are the LiDAR points that agree with them: it gets no
+// depth points, and its LiDAR points count as on depth holes. An interior of fewer than depth_min_points grid
+// pixels (a thin or small object) is not judged.
 // A point in the contours of several instances belongs to each of them.
 #pragma once
 
@@ -39,6 +45,13 @@ struct ScreeningParams {
   /// With the check: keep LiDAR points where the depth has no value. Off: on the simulator's field, the points on
   /// depth holes (object edges, nearer than the D435's 0.3 m) are mostly something else (test_projection_sim).
   bool lidar_keep_on_depth_hole = false;
+  /// An object with valid depth on less than this share of its contour interior was not measured by the depth
+  /// camera (0 = off): no depth points, and with the occlusion check its LiDAR points count as on depth holes. A
+  /// measured surface has 1 - dropout (>= 0.95 within 3 m) of its pixels valid; a leaf wholly nearer than the near
+  /// limit ~0 (lab_ranging_points point 1: Z_C 0.21-0.24 m, below the D435's 0.3 m; its rim alone has valid depth).
+  double min_depth_coverage = 0.05;
+  /// The rim left out of the interior: the segmentation's boundary error (the oracle's 1 px sigma; 2 = 2 sigma) [px].
+  int depth_rim_px = 2;
   bool cluster = true;                     ///< false: keep every point inside the contour
   std::string main_cluster = "largest";    ///< largest | nearest (euclidean_cluster.hpp)
   double lidar_cluster_tolerance_m = 0.05; ///< eq. 3 threshold r for LiDAR points [m] (rings 3.5 cm apart at 1 m)
@@ -56,6 +69,11 @@ struct ScreeningParams {
             "drop LiDAR points farther than this from the depth under them (0 = no check) [m]").range(0.0, 10.0);
     p.field("lidar_keep_on_depth_hole", &ScreeningParams::lidar_keep_on_depth_hole,
             "with the occlusion check: keep LiDAR points where the depth image has no value");
+    p.field("min_depth_coverage", &ScreeningParams::min_depth_coverage,
+            "objects with valid depth on a smaller share of their contour interior were not measured by the depth "
+            "camera: no depth points, LiDAR points count as on depth holes (0 = off)").range(0.0, 1.0);
+    p.field("depth_rim_px", &ScreeningParams::depth_rim_px,
+            "the contour interior for min_depth_coverage: pixels farther than this from the outline [px]").range(0, 64);
     p.field("cluster", &ScreeningParams::cluster, "reduce each object's points to their main Euclidean cluster");
     p.field("main_cluster", &ScreeningParams::main_cluster, "which cluster is the object's").choices({"largest", "nearest"});
     p.field("lidar_cluster_tolerance_m", &ScreeningParams::lidar_cluster_tolerance_m,
@@ -98,6 +116,12 @@ struct ObjectScreening {
   std::size_t lidar_occluded = 0;               ///< dropped by the occlusion check (depth disagrees)
   std::size_t lidar_on_depth_hole = 0;          ///< in the contours where the depth has no value
   std::size_t depth_inside = 0;                 ///< valid depth points in the contours, before clustering
+  std::size_t depth_interior_pixels = 0;        ///< stride-grid pixels of the contour interior (0: not judged)
+  std::size_t depth_interior_valid = 0;         ///< those with a depth measurement
+  /// depth_interior_valid < min_depth_coverage * depth_interior_pixels (an interior of >= depth_min_points): the
+  /// depth camera did not measure the object; its depth points are dropped and its LiDAR points counted in
+  /// lidar_on_depth_hole.
+  bool depth_unmeasured = false;
   std::size_t lidar_clusters = 0;               ///< clusters found (0 without clustering)
   std::size_t depth_clusters = 0;
 };
