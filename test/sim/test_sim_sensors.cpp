@@ -166,7 +166,8 @@ class SimDepthNoise : public ::testing::TestWithParam<double> {};
 // within 5 standard errors of the sample standard deviation; the hole rate matches p0 + p2 z^2.
 TEST_P(SimDepthNoise, FlatWallErrorStdMatchesKZSquared) {
   const double z = GetParam();
-  const cs::CameraParams p = quiet_camera();
+  cs::CameraParams p = quiet_camera();
+  p.depth.correlated_fraction = 0.0;  // independent pixels: the sample statistics below assume them
   const cs::RgbdCamera cam(p);
   std::mt19937_64 rng(42);
   const cs::RgbdFrame f = cam.render(wall_at(z), Eigen::Isometry3d::Identity(), no_shadows(), rng);
@@ -201,6 +202,52 @@ TEST_P(SimDepthNoise, FlatWallErrorStdMatchesKZSquared) {
 
 INSTANTIATE_TEST_SUITE_P(Distances, SimDepthNoise, ::testing::Values(0.5, 1.0, 2.0));
 
+// The correlated part (correlated_fraction of the variance, a smooth field of correlation_px cells, new every
+// frame): every pixel keeps sigma = k z^2, but the mean over a 64 x 64 patch no longer averages the error away.
+TEST(SimDepthNoiseCorrelated, KeepsThePixelRmsAndDoesNotAverageOutOverAPatch) {
+  const double z = 1.0;
+  const double sigma_mm = 1000.0 * 0.005 * z * z;
+  for (const double fraction : {0.0, 0.5}) {
+    SCOPED_TRACE(fraction);
+    cs::CameraParams p = quiet_camera();
+    p.depth.correlated_fraction = fraction;
+    const cs::RgbdCamera cam(p);
+    std::mt19937_64 rng(7);
+    std::vector<double> err_mm, patch_mean_mm;
+    for (int frame = 0; frame < 24; ++frame) {
+      const cs::RgbdFrame f = cam.render(wall_at(z), Eigen::Isometry3d::Identity(), no_shadows(), rng);
+      double patch = 0.0;
+      int n_patch = 0;
+      for (int v = 0; v < f.depth_mm.rows; ++v) {
+        for (int u = 0; u < f.depth_mm.cols; ++u) {
+          const uint16_t d = f.depth_mm.at<uint16_t>(v, u);
+          if (d == 0) continue;
+          const double e = static_cast<double>(d) - 1000.0 * z;
+          err_mm.push_back(e);
+          if (v >= 208 && v < 272 && u >= 288 && u < 352) {
+            patch += e;
+            ++n_patch;
+          }
+        }
+      }
+      patch_mean_mm.push_back(patch / n_patch);
+    }
+    // Per pixel: sigma (and the 1 mm quantisation); 24 frames of ~300 independent cells: 3 % is > 5 standard
+    // errors of the std estimate.
+    EXPECT_NEAR(moments(err_mm).std(), std::sqrt(sigma_mm * sigma_mm + 1.0 / 12.0), 0.03 * sigma_mm);
+    // Patch means over the frames: white noise alone averages to sigma / 64 (0.016 sigma); the field (variance
+    // fraction * sigma^2; its average over the patch's 2 x 2 cells keeps about half of its std, ~0.35 sigma, and
+    // 24 frames estimate that within +-15 %) does not.
+    const double patch_std = moments(patch_mean_mm).std();
+    if (fraction == 0.0) {
+      EXPECT_LT(patch_std, 0.05 * sigma_mm);
+    } else {
+      EXPECT_GT(patch_std, 0.15 * sigma_mm);
+      EXPECT_LT(patch_std, std::sqrt(fraction) * sigma_mm * 1.5);
+    }
+  }
+}
+
 TEST(SimDepthNoiseNear, InvalidBelowMinimumRange) {
   const cs::CameraParams p = quiet_camera();
   const cs::RgbdCamera cam(p);
@@ -211,7 +258,8 @@ TEST(SimDepthNoiseNear, InvalidBelowMinimumRange) {
 }
 
 TEST(SimDepthNoiseNear, ErrorGrowsSharplyNearTheLimit) {
-  const cs::CameraParams p = quiet_camera();
+  cs::CameraParams p = quiet_camera();
+  p.depth.correlated_fraction = 0.0;  // independent pixels: the sample statistics below assume them
   const cs::RgbdCamera cam(p);
   const double z = 0.32;
   std::mt19937_64 rng(3);
@@ -506,6 +554,7 @@ TEST_P(SimLidarRangeNoise, MatchesSpec) {
   const RangeCase rc = GetParam();
   cs::LidarParams p;
   p.noise_model = rc.model;
+  p.ring_bias_fraction = 0.0;  // independent points: the sample statistics below assume them
   const cs::SpinningLidar lidar(p);
   std::mt19937_64 rng(17);
   const cs::LidarScan s = lidar.scan(cylinder_around(rc.radius_m), Eigen::Isometry3d::Identity(),
@@ -540,6 +589,40 @@ INSTANTIATE_TEST_SUITE_P(Ranges, SimLidarRangeNoise,
                                            RangeCase{0.35, cs::RangeNoiseModel::kGaussianTwoSigma},
                                            RangeCase{2.0, cs::RangeNoiseModel::kUniform},
                                            RangeCase{0.35, cs::RangeNoiseModel::kUniform}));
+
+// The per-laser bias (ring_bias_fraction of the variance): each ring's mean error over a sweep is its bias,
+// the same every sweep; the scatter about it is the per-point part, sqrt(1 - fraction) sigma.
+TEST(SimLidar, EachLaserHasItsOwnFixedBias) {
+  cs::LidarParams p;
+  p.ring_bias_fraction = 0.5;
+  p.ring_bias_seed = 99;
+  const cs::SpinningLidar lidar(p);
+  const double sigma = lidar.range_sigma_m(2.0);
+  std::vector<std::vector<double>> first(16);
+  for (int sweep = 0; sweep < 2; ++sweep) {
+    std::mt19937_64 rng(100 + sweep);
+    const cs::LidarScan s = lidar.scan(cylinder_around(2.0), Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity(), rng);
+    std::vector<std::vector<double>> err(16);
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const Eigen::Vector3d q(static_cast<double>(s.x_m[i]), static_cast<double>(s.y_m[i]), static_cast<double>(s.z_m[i]));
+      err[s.ring[i]].push_back(q.norm() - static_cast<double>(s.range_true_m[i]));
+    }
+    double biases = 0.0;
+    for (int r = 0; r < 16; ++r) {
+      const Moments m = moments(err[static_cast<std::size_t>(r)]);
+      EXPECT_NEAR(m.mean, lidar.ring_bias_m(r, 2.0), 5.0 * m.se_mean()) << "ring " << r;
+      EXPECT_NEAR(m.std(), std::sqrt(0.5) * sigma, 5.0 * m.se_std()) << "ring " << r;
+      biases += std::fabs(lidar.ring_bias_m(r, 2.0));
+    }
+    EXPECT_GT(biases / 16.0, 0.2 * sigma);  // E|b| = 0.8 sqrt(0.5) sigma = 0.56 sigma for normal draws
+  }
+  // Another seed, other biases; fraction 0, none.
+  cs::LidarParams q = p;
+  q.ring_bias_seed = 100;
+  EXPECT_NE(cs::SpinningLidar(q).ring_bias_m(3, 2.0), lidar.ring_bias_m(3, 2.0));
+  q.ring_bias_fraction = 0.0;
+  EXPECT_EQ(cs::SpinningLidar(q).ring_bias_m(3, 2.0), 0.0);
+}
 
 TEST(SimLidar, RangeLimits) {
   const cs::SpinningLidar lidar{cs::LidarParams{}};

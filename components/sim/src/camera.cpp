@@ -136,6 +136,8 @@ void validate(const CameraParams& p) {
   detail::require_non_negative(kDepth, "edge_jump_rel", d.edge_jump_rel);
   detail::require_probability(kDepth, "flying_pixel_probability", d.flying_pixel_probability);
   detail::require_probability(kDepth, "edge_dropout_probability", d.edge_dropout_probability);
+  detail::require_probability(kDepth, "correlated_fraction", d.correlated_fraction);
+  if (d.correlation_px < 1) throw std::invalid_argument("DepthNoiseParams.correlation_px must be >= 1");
   if (d.quantization_m != 0.001) detail::throw_bad_param(kDepth, "quantization_m", "must be 0.001 (16UC1 millimetres)", d.quantization_m);
   detail::require_non_negative(kCam, "color_noise_std", p.color_noise_std);
   detail::require_non_negative(kCam, "soil_texture_contrast", p.soil_texture_contrast);
@@ -212,6 +214,7 @@ struct CameraScratch {
   std::vector<uint8_t> blocked;
   std::vector<float> visibility, cos_incidence;
   std::vector<float> z_measurable;  ///< true depth where measurable (in [min_z, max_z]), else -1
+  std::vector<float> depth_field;   ///< the correlated depth error's grid of unit normals
 };
 
 CameraScratch& camera_scratch() {
@@ -429,8 +432,25 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
   const auto p_flying = static_cast<float>(dp.flying_pixel_probability);
   const auto p_edge_dropout = static_cast<float>(dp.edge_dropout_probability);
   const DepthSigma sigma_of_z(dp);
+  // The correlated part of the error: unit normals on a grid of cells, interpolated bilinearly and divided by
+  // the interpolation's standard deviation, so that every pixel's field value has unit variance.
+  const auto white_gain = static_cast<float>(std::sqrt(1.0 - dp.correlated_fraction));
+  const auto field_gain = static_cast<float>(std::sqrt(dp.correlated_fraction));
+  const int cell = dp.correlation_px;
+  const int gw = W / cell + 2, gh = H / cell + 2;
+  buf.depth_field.resize(static_cast<std::size_t>(gw) * static_cast<std::size_t>(gh));
+  if (field_gain > 0.0f) {
+    for (float& g : buf.depth_field) g = normal_table[fast() & 4095u];
+  }
+  const float* field = buf.depth_field.data();
+  const float inv_cell = 1.0f / static_cast<float>(cell);
   auto* out = f.depth_mm.ptr<uint16_t>(0);
   for (int v = 0; v < H; ++v) {
+    const int gy = v / cell;
+    const float fy = (static_cast<float>(v - gy * cell) + 0.5f) * inv_cell;
+    const float* row0 = field + static_cast<std::ptrdiff_t>(gy) * gw;
+    const float* row1 = row0 + gw;
+    const float sy = (1.0f - fy) * (1.0f - fy) + fy * fy;
     for (int u = 0; u < W; ++u) {
       const std::size_t i = static_cast<std::size_t>(v) * Wz + static_cast<std::size_t>(u);
       out[i] = 0;
@@ -466,7 +486,15 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
         if (u_edge < p_edge_dropout) valid = false;
       }
       if (!valid) continue;
-      z_meas += sigma_of_z(z_meas) * normal_table[r & 4095u];
+      float e = white_gain * normal_table[r & 4095u];
+      if (field_gain > 0.0f) {
+        const int gx = u / cell;
+        const float fx = (static_cast<float>(u - gx * cell) + 0.5f) * inv_cell;
+        const float g = (1.0f - fy) * ((1.0f - fx) * row0[gx] + fx * row0[gx + 1]) +
+                        fy * ((1.0f - fx) * row1[gx] + fx * row1[gx + 1]);
+        e += field_gain * g / std::sqrt(sy * ((1.0f - fx) * (1.0f - fx) + fx * fx));
+      }
+      z_meas += sigma_of_z(z_meas) * e;
       const float mm = z_meas * 1000.0f + 0.5f;
       if (mm >= 1.0f && mm < 65536.0f) out[i] = static_cast<uint16_t>(mm);
     }

@@ -38,6 +38,7 @@ void validate(const LidarParams& p) {
   detail::require_probability(kLidar, "reflectivity_soil", p.reflectivity_soil);
   detail::require_probability(kLidar, "reflectivity_leaf", p.reflectivity_leaf);
   detail::require_probability(kLidar, "reflectivity_stalk", p.reflectivity_stalk);
+  detail::require_probability(kLidar, "ring_bias_fraction", p.ring_bias_fraction);
 }
 
 Eigen::Isometry3d interpolate_pose(const Eigen::Isometry3d& T_a, const Eigen::Isometry3d& T_b, double s) {
@@ -61,6 +62,13 @@ SpinningLidar::SpinningLidar(const LidarParams& params) : params_(params) {
           Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
     }
   }
+  std::mt19937_64 bias_rng(params_.ring_bias_seed);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  for (int r = 0; r < params_.rings; ++r) ring_bias_.push_back(unit(bias_rng));
+}
+
+double SpinningLidar::ring_bias_m(int ring, double range_m) const {
+  return std::sqrt(params_.ring_bias_fraction) * range_sigma_m(range_m) * ring_bias_[static_cast<std::size_t>(ring)];
 }
 
 double SpinningLidar::ring_elevation_rad(int ring) const {
@@ -136,7 +144,10 @@ LidarScan SpinningLidar::scan(const RayCaster& scene, const Eigen::Isometry3d& T
     if (r_true < params_.min_range_m || r_true > params_.max_range_m) continue;
     const std::size_t c = i / rings;
     const double a = r_true < params_.near_limit_m ? params_.near_accuracy_m : params_.far_accuracy_m;
-    const double noise = gaussian ? 0.5 * a * normal() : a * (2.0 * detail::uniform01(rng) - 1.0);
+    // The per-point part keeps 1 - ring_bias_fraction of the variance; the laser's bias the rest (a = 2 sigma).
+    const double point_gain = std::sqrt(1.0 - params_.ring_bias_fraction);
+    const double noise = point_gain * (gaussian ? 0.5 * a * normal() : a * (2.0 * detail::uniform01(rng) - 1.0)) +
+                         ring_bias_m(static_cast<int>(i % rings), r_true);
     const double r_meas = r_true + noise;
     Eigen::Vector3d p = beams_lidar_[i] * r_meas;  // lidar_link at the firing instant
     if (params_.deskew) p = T_stamp_world * (T_world_col[c] * p);

@@ -21,7 +21,7 @@ constexpr double kDegToRad = kPi / 180.0;
 uint64_t derive_seed(uint64_t seed, uint64_t stream) { return detail::splitmix64(seed + 0x9E3779B97F4A7C15ull * stream); }
 
 // Streams of derive_seed(seed, .): 0 field, 1 wobble, 2 camera (then per frame), 3 LiDAR (then per sweep),
-// 4 IMU, 5 light.
+// 4 IMU, 5 light, 6 the LiDAR's laser biases.
 
 /// Runs SimulationParams::describe() as a validator: the same declarations the runtime checks launch files
 /// with, so a Simulation built in code is held to the same rules. Throws std::invalid_argument naming the key.
@@ -263,6 +263,8 @@ Simulation::Simulation(const SimulationParams& params) : p_(params) {
     cp.vfov_deg = p_.camera_vfov_deg;
     cp.depth.rms_k_per_m = p_.depth_rms_k_per_m;
     cp.depth.min_z_m = p_.depth_min_m;
+    cp.depth.correlated_fraction = p_.depth_correlated_fraction;
+    cp.depth.correlation_px = p_.depth_correlation_px;
     camera_ = std::make_unique<RgbdCamera>(cp);
   }
   if (p_.lidar_rate_hz > 0.0) {
@@ -270,11 +272,16 @@ Simulation::Simulation(const SimulationParams& params) : p_(params) {
     lp.rotation_rate_hz = p_.lidar_rate_hz;
     lp.horizontal_resolution_deg = p_.lidar_horizontal_resolution_deg;
     lp.vertical_fov_deg = p_.lidar_vertical_fov_deg;
+    lp.near_accuracy_m = p_.lidar_near_accuracy_m;
+    lp.far_accuracy_m = p_.lidar_far_accuracy_m;
+    lp.ring_bias_fraction = p_.lidar_ring_bias_fraction;
+    lp.ring_bias_seed = derive_seed(seed, 6);
     lidar_ = std::make_unique<SpinningLidar>(lp);
   }
   if (p_.imu_rate_hz > 0.0) {
     ImuParams ip;
     ip.rate_hz = p_.imu_rate_hz;
+    ip.gyro_noise_density_radps_rthz = p_.gyro_noise_density_radps_rthz;
     imu_ = std::make_unique<ImuModel>(ip, extrinsics_.T_base_imu, derive_seed(seed, 4));
   }
   std::mt19937_64 light_rng(derive_seed(seed, 5));

@@ -82,6 +82,12 @@ struct DepthNoiseParams {
   double flying_pixel_probability = 0.5;
   double edge_dropout_probability = 0.5;
   double quantization_m = 0.001;    ///< 16UC1 millimetres; informative (the encoding is fixed to mm)
+  /// Share of the error variance that is spatially correlated (stereo matching errors come in patches:
+  /// the "waviness" of a D435 on a flat wall), drawn per frame as a smooth field of unit variance
+  /// (bilinear interpolation of independent normals on a grid of correlation_px cells, normalised
+  /// per pixel). The per-pixel RMS stays sigma(z); the mean over a patch no longer averages out.
+  double correlated_fraction = 0.5;
+  int correlation_px = 32;          ///< cell size of the correlated field [px]
 };
 
 /// Lighting of one frame (can change from frame to frame: exposure, clouds over the sun).

@@ -50,6 +50,11 @@ struct LidarParams {
   double near_accuracy_m = 0.05;
   double far_accuracy_m = 0.02;
   RangeNoiseModel noise_model = RangeNoiseModel::kGaussianTwoSigma;
+  /// Share of the range error variance that is a per-laser bias (intrinsic calibration residuals of a
+  /// multi-beam unit: each laser reads a little long or short, the same every sweep): laser r adds
+  /// sqrt(f) * sigma(range) * b_r, b_r ~ N(0, 1) drawn once from ring_bias_seed; the rest stays per point.
+  double ring_bias_fraction = 0.5;
+  uint64_t ring_bias_seed = 1;
   ScanStamp stamp = ScanStamp::kStart;
   bool deskew = false;
   // Intensity = 255 * reflectivity(class) * cos(incidence), clamped to [0, 255].
@@ -91,8 +96,11 @@ class SpinningLidar {
   double column_azimuth_rad(int column) const;
   /// Firing time of `column` after the sweep start.
   double column_time_s(int column) const { return column * period_s() / columns_; }
-  /// 1-sigma range noise at true range `range_m` (for the uniform model: half-width / sqrt(3)).
+  /// 1-sigma range noise at true range `range_m` (for the uniform model: half-width / sqrt(3)); bias and
+  /// per-point parts together.
   double range_sigma_m(double range_m) const;
+  /// Laser `ring`'s bias at true range `range_m` [m] (its share ring_bias_fraction of the variance).
+  double ring_bias_m(int ring, double range_m) const;
 
   /// One sweep. T_world_lidar_start/end: lidar_link in the world at the sweep start and at its end
   /// (start + period). Same rng state -> bit-identical scan.
@@ -103,6 +111,7 @@ class SpinningLidar {
   LidarParams params_;
   int columns_ = 0;
   std::vector<Eigen::Vector3d> beams_lidar_;  ///< unit, [column * rings + ring]
+  std::vector<double> ring_bias_;             ///< b_r per ring (unit normal draws)
 };
 
 /// Pose at fraction `s` in [0, 1] between two poses (slerp of the rotation, lerp of the translation).

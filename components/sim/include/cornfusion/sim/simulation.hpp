@@ -124,12 +124,18 @@ struct SimulationParams {
   double camera_vfov_deg = 42.5;
   double depth_rms_k_per_m = 0.005;
   double depth_min_m = 0.3;
+  double depth_correlated_fraction = 0.5;
+  int depth_correlation_px = 32;
   bool camera_shadows = true;
   double sun_irradiance = 1.0;
   double ambient = 0.35;
   bool lighting_changes = true;
   double lidar_horizontal_resolution_deg = 0.2;
   double lidar_vertical_fov_deg = 30.0;
+  double lidar_near_accuracy_m = 0.05;
+  double lidar_far_accuracy_m = 0.02;
+  double lidar_ring_bias_fraction = 0.5;
+  double gyro_noise_density_radps_rthz = 2.4e-4;
   // ---- ground truth --------------------------------------------------------------------------------------
   bool publish_ground_truth = true;
   int truth_every_n_frames = 3;
@@ -362,6 +368,11 @@ void SimulationParams::describe(B& p) {
       .greater_than(0.0).less_than(180.0);
   p.field("depth_rms_k_per_m", &P::depth_rms_k_per_m, "depth RMS error = k z^2 [1/m]").range(0.0, 1.0);
   p.field("depth_min_m", &P::depth_min_m, "depth invalid below this [m]").range(0.0, 10.0);
+  p.field("depth_correlated_fraction", &P::depth_correlated_fraction,
+          "share of the depth error variance that is spatially correlated (patches of depth_correlation_px)")
+      .range(0.0, 1.0);
+  p.field("depth_correlation_px", &P::depth_correlation_px, "cell size of the correlated depth error [px]")
+      .range(1, 4096);
   p.field("camera_shadows", &P::camera_shadows, "sun shadows in the colour image");
   p.field("sun_irradiance", &P::sun_irradiance, "direct light, relative (0 = indoors)").range(0.0, 10.0);
   p.field("ambient", &P::ambient, "sky / room light, relative").range(0.0, 10.0);
@@ -370,6 +381,14 @@ void SimulationParams::describe(B& p) {
           "azimuth step of the LiDAR columns [deg]; must divide 360").range(0.05, 10.0);
   p.field("lidar_vertical_fov_deg", &P::lidar_vertical_fov_deg, "the 16 rings span this, evenly [deg] (TM16: 30)")
       .greater_than(0.0).less_than(180.0);
+  p.field("lidar_near_accuracy_m", &P::lidar_near_accuracy_m, "LiDAR accuracy (2 sigma) below 0.5 m [m] (TM16: 0.05)")
+      .range(0.0, 1.0);
+  p.field("lidar_far_accuracy_m", &P::lidar_far_accuracy_m, "LiDAR accuracy (2 sigma) from 0.5 m [m] (TM16: 0.02)")
+      .range(0.0, 1.0);
+  p.field("lidar_ring_bias_fraction", &P::lidar_ring_bias_fraction,
+          "share of the LiDAR range error variance that is a fixed bias per laser").range(0.0, 1.0);
+  p.field("gyro_noise_density_radps_rthz", &P::gyro_noise_density_radps_rthz,
+          "gyro white noise density [rad/s/sqrt(Hz)] (BMI088: 2.4e-4)").range(0.0, 1.0);
 
   p.field("publish_ground_truth", &P::publish_ground_truth, "publish the /ground_truth/* topics");
   p.field("truth_every_n_frames", &P::truth_every_n_frames,
