@@ -10,6 +10,7 @@ arguments:
   segmenter: {default: "oracle", description: "segmentation backend: oracle or yolov8_onnx"}
   merge_method: {default: "exact_offset", description: "leaf expansion: circles (paper) or exact_offset"}
   merge_radius_px: {default: "8", description: "leaf expansion radius [px]"}
+  merge_radius_m: {default: "0", description: "metric leaf expansion radius [m]; 0 = merge_radius_px"}
   subject_only: {default: "true", description: "ICP of the gripped leaf only (the paper's protocol); false = every leaf in view"}
   segmentation_params: {default: "config/segmentation/oracle.yaml", description: "the segmenter's parameter file"}
 
@@ -19,7 +20,8 @@ include:
            duration_s: $(arg duration_s), lockstep_topic: /eval/frame_done}
   - file: ../include/recognition.yaml
     args: {seed: $(arg seed), segmenter: $(arg segmenter), merge_method: $(arg merge_method),
-           merge_radius_px: $(arg merge_radius_px), segmentation_params: $(arg segmentation_params)}
+           merge_radius_px: $(arg merge_radius_px), merge_radius_m: $(arg merge_radius_m),
+           segmentation_params: $(arg segmentation_params)}
 
 processes:
   - name: evaluation

@@ -7,6 +7,7 @@ arguments:
   segmentation_params: {default: "config/segmentation/oracle.yaml", description: "the segmenter's parameter file"}
   merge_method: {default: "exact_offset", description: "circles (paper 2.2) or exact_offset (Clipper)"}
   merge_radius_px: {default: "8", description: "expansion radius [px]"}
+  merge_radius_m: {default: "0", description: "metric expansion radius [m] (px = fx d / z per fragment); 0 = merge_radius_px"}
 
 processes:
   - name: perception
@@ -25,5 +26,6 @@ processes:
         parameters:
           method: $(arg merge_method)
           radius_px: $(arg merge_radius_px)
+          radius_m: $(arg merge_radius_m)
       - class: cornfusion::leaf_postprocess::OverlapCheck
         name: overlap_check
