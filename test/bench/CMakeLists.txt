@@ -121,3 +121,20 @@ add_executable(bench_leaf_postprocess EXCLUDE_FROM_ALL bench_leaf_postprocess.cp
 target_link_libraries(bench_leaf_postprocess PRIVATE cornfusion_leaf_postprocess opencv_imgproc cornfusion_warnings)
 add_dependencies(benchmarks bench_leaf_postprocess)
 # ---- end leaf_postprocess ----
+
+# ---- pipeline ----
+# The whole pipeline per stage on field_row (issue 6): each stage's library call on one thread, in pipeline order,
+# fed the previous stage's output, with the parameters of launch_yaml/eval/field_row.yaml (read by the launch
+# loader: the component libraries must be built) and launch_yaml/include/fusion.yaml; the neural stage (YOLOv8n-seg)
+# apart; the total against the 100 ms per-frame budget (docs/performance.md, "Whole pipeline per stage").
+add_executable(bench_pipeline EXCLUDE_FROM_ALL bench_pipeline.cpp)
+target_link_libraries(bench_pipeline PRIVATE cornfusion_sim cornfusion_segmentation cornfusion_leaf_postprocess
+                      cornfusion_projection cornfusion_stalks cornfusion_fusion cornfusion_ranging cornfusion_runtime
+                      cornfusion_common cornfusion_warnings)
+target_compile_definitions(bench_pipeline PRIVATE CORNFUSION_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  CORNFUSION_YOLO_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/yolov8n-seg")
+add_dependencies(bench_pipeline cornfusion_sim_components cornfusion_segmentation_components
+                 cornfusion_leaf_postprocess_components cornfusion_sync_component cornfusion_projection_component
+                 cornfusion_stalks_component cornfusion_evaluation_components)
+add_dependencies(benchmarks bench_pipeline)
+# ---- end pipeline ----
