@@ -17,3 +17,11 @@ cornfusion_library(cornfusion_segmentation
 cornfusion_component(cornfusion_segmentation_components SOURCES component.cpp
   DEPS cornfusion_segmentation cornfusion_common)
 # ---- end segmentation component ------------------------------------------------------------------
+
+# ---- corn-oracle-sweep ---------------------------------------------------------------------------
+# The oracle's calibration tool (docs/algorithms/segmentation.md, "Calibration"): the leaf ICP of an evaluation
+# launch file for several error-model variants, on frames rendered once. A developer tool, not installed.
+add_executable(corn-oracle-sweep tools/oracle_sweep.cpp)
+target_link_libraries(corn-oracle-sweep PRIVATE cornfusion_segmentation cornfusion_sim cornfusion_evaluation
+  cornfusion_leaf_postprocess cornfusion_cli cornfusion_warnings)
+# ---- end corn-oracle-sweep -----------------------------------------------------------------------

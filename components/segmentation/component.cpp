@@ -90,10 +90,10 @@ struct SegmenterParams {
     p.field("boundary_jitter_px", &P::boundary_jitter_px, "oracle: standard deviation of the boundary displacement [px]")
         .range(0.0, 50.0);
     p.field("jitter_scale_px", &P::jitter_scale_px, "oracle: correlation length of the displacement [px]").greater_than(0.0).max(1000.0);
-    p.field("min_area_px", &P::min_area_px, "oracle: pieces smaller are never found [px]").range(0.0, 1e7);
-    p.field("small_area_px", &P::small_area_px, "oracle: pieces smaller are missed with small_miss_probability [px]").range(0.0, 1e7);
-    p.field("small_miss_probability", &P::small_miss_probability, "oracle: miss probability of a small piece").range(0.0, 1.0);
-    p.field("miss_probability", &P::miss_probability, "oracle: miss probability of any piece").range(0.0, 1.0);
+    p.field("min_area_px", &P::min_area_px, "oracle: pieces smaller are never found (below the mask resolution) [px]").range(0.0, 1e7);
+    p.field("small_area_px", &P::small_area_px, "oracle: instances (all their pieces) smaller are missed with small_miss_probability [px]").range(0.0, 1e7);
+    p.field("small_miss_probability", &P::small_miss_probability, "oracle: miss probability of a small instance").range(0.0, 1.0);
+    p.field("miss_probability", &P::miss_probability, "oracle: miss probability of any instance").range(0.0, 1.0);
     p.field("class_confusion_probability", &P::class_confusion_probability, "oracle: leaf <-> stalk swap probability")
         .range(0.0, 1.0);
     p.field("score_mean", &P::score_mean, "oracle: mean score of a found instance").range(0.0, 1.0);

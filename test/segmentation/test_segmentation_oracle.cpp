@@ -172,6 +172,35 @@ TEST(SegmentationOracle, SmallPiecesAndRandomMissesAreDropped) {
   EXPECT_TRUE(seg::oracle_segment(f.ids, f.cls, f.rgb, p, 1, 0).set.instances.empty());
 }
 
+// Misses are per instance (a detection is found or not as a whole): a small visible part of an occluded leaf
+// found as one instance with the rest stays, while the same part found on its own is a small instance.
+TEST(SegmentationOracle, ASmallPartOfALeafFoundAsOneInstanceIsNotMissedOnItsOwn) {
+  Frame f;
+  f.draw({20, 40, 100, 20}, 100, 1);  // a leaf: 2000 px
+  f.draw({105, 5, 8, 110}, 200, 2);   // a stalk in front, leaving the leaf's tip (7 x 20 = 140 px) beside it
+  auto p = perfect();
+  p.small_area_px = 150.0;
+  p.small_miss_probability = 1.0;
+  p.leaf_occlusion_split_probability = 0.0;  // one instance: 1700 + 140 px, not small
+  auto r = seg::oracle_segment(f.ids, f.cls, f.rgb, p, 1, 0);
+  ASSERT_EQ(r.truth_ids.front(), 100u);
+  EXPECT_EQ(r.missed, 0u);
+  EXPECT_EQ(r.set.instances.front().contours.size(), 2u);
+  EXPECT_EQ(cv::countNonZero(r.set.instances.front().mask), 85 * 20 + 7 * 20);
+  p.leaf_occlusion_split_probability = 1.0;  // one instance per part: the 140 px tip is a small instance
+  r = seg::oracle_segment(f.ids, f.cls, f.rgb, p, 1, 0);
+  ASSERT_EQ(r.truth_ids.front(), 100u);
+  EXPECT_EQ(r.missed, 1u);
+  EXPECT_EQ(r.set.instances.front().box, cv::Rect(20, 40, 85, 20));
+  EXPECT_EQ(r.truth_ids.size(), 2u);  // the leaf's large part and the stalk
+  // A missed instance loses all its pieces: with miss_probability 1 nothing is found, each piece counted.
+  p.leaf_occlusion_split_probability = 0.0;
+  p.miss_probability = 1.0;
+  r = seg::oracle_segment(f.ids, f.cls, f.rgb, p, 1, 0);
+  EXPECT_TRUE(r.set.instances.empty());
+  EXPECT_EQ(r.missed, 3u);  // the leaf's two parts and the stalk
+}
+
 TEST(SegmentationOracle, ClassConfusionSwapsLeafAndStalk) {
   Frame f;
   f.draw({10, 10, 30, 20}, 100, 1);

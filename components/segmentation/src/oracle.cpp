@@ -151,10 +151,10 @@ OracleResult oracle_segment(const cv::Mat& ids, const cv::Mat& cls, const cv::Ma
     const cv::Mat before = mask;
     const bool jittered = p.boundary_jitter_px > 0.0 && cv::countNonZero(mask) > 0;
     if (jittered) mask = jitter(mask, smooth_noise(mask.size(), p.boundary_jitter_px, p.jitter_scale_px, rng));
-    // 3. Pieces, 4. misses.
+    // 3. Pieces (those below min_area_px are below the mask's resolution and never found), grouped into instances.
     cv::Mat labels, stats, centroids;
     const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
-    std::vector<int> found;
+    std::vector<int> pieces;
     std::vector<bool> real(static_cast<std::size_t>(std::max(n, 1)), !jittered);  // overlaps the mask before jitter
     for (int y = 0; jittered && y < labels.rows; ++y) {
       const int32_t* l = labels.ptr<int32_t>(y);
@@ -165,27 +165,35 @@ OracleResult oracle_segment(const cv::Mat& ids, const cv::Mat& cls, const cv::Ma
     }
     for (int i = 1; i < n; ++i) {
       if (!real[static_cast<std::size_t>(i)]) continue;  // an island the jitter made beside the object
-      const double area = stats.at<int>(i, cv::CC_STAT_AREA);
-      const double r_small = u01(rng), r_any = u01(rng);
-      const bool missed = area < p.min_area_px || (area < p.small_area_px && r_small < p.small_miss_probability) ||
-                          r_any < p.miss_probability;
-      if (missed) {
+      if (stats.at<int>(i, cv::CC_STAT_AREA) < p.min_area_px) {
         ++result.missed;
       } else {
-        found.push_back(i);
+        pieces.push_back(i);
       }
     }
-    if (found.empty()) continue;
+    if (pieces.empty()) continue;
     std::vector<std::vector<int>> groups;
-    const bool split = (leaf && fragmented) || found.size() == 1 ||
+    const bool split = (leaf && fragmented) || pieces.size() == 1 ||
                        u01(rng) < (leaf ? p.leaf_occlusion_split_probability : p.stalk_split_probability);
     if (split) {
-      for (int i : found) groups.push_back({i});
+      for (int i : pieces) groups.push_back({i});
     } else {
-      groups.push_back(found);
+      groups.push_back(pieces);
     }
     if (leaf && groups.size() > 1) ++result.fragmented;
-
+    // 4. Misses, per instance (a detection is found or not as a whole), by its total area.
+    std::vector<std::vector<int>> found;
+    for (auto& g : groups) {
+      double area = 0.0;
+      for (int i : g) area += stats.at<int>(i, cv::CC_STAT_AREA);
+      const double r_small = u01(rng), r_any = u01(rng);
+      if ((area < p.small_area_px && r_small < p.small_miss_probability) || r_any < p.miss_probability) {
+        result.missed += g.size();
+      } else {
+        found.push_back(std::move(g));
+      }
+    }
+    groups = std::move(found);
     // 5. class confusion, 6. score; the instance.
     std::normal_distribution<double> score(p.score_mean, p.score_sigma);
     uint32_t piece = 0;

@@ -1,0 +1,318 @@
+// corn-oracle-sweep: calibrates the oracle segmenter's error model (oracle.hpp) against the leaf ICP of an
+// evaluation launch file (docs/algorithms/segmentation.md, "Calibration").
+//   corn-oracle-sweep EVAL.yaml [--stride N] [--no-post] [--variant NAME[:key=value,...]] ... [name:=value ...]
+// Reads the simulator's, the segmenter's, the post-processing stages' and the Evaluator's parameters from the
+// launch file exactly as `corn eval` does (name:=value sets its launch arguments), renders the frames the
+// Evaluator would score once (every N-th of them), then for every variant (the launch file's segmenter
+// parameters with the variant's oracle parameters changed) runs the oracle, the leaf post-processing chain
+// (mask post-processing -> merge -> overlap check, in-process, on the same frames) and the ICP of the raw and the
+// post-processed instances, and prints one Markdown table row per variant, plus the raw ICP by visible size.
+// The same stages and ICP code as `corn eval`, without the transport: figures agree with a full run within the
+// sampling noise of the error model (different random draws: the stamps are the frames' sim times).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include "cli.hpp"
+#include "cornfusion/evaluation/icp.hpp"
+#include "cornfusion/leaf_postprocess/depth.hpp"
+#include "cornfusion/leaf_postprocess/leaf_merge.hpp"
+#include "cornfusion/leaf_postprocess/mask_postprocess.hpp"
+#include "cornfusion/leaf_postprocess/overlap_check.hpp"
+#include "cornfusion/runtime/parameters.hpp"
+#include "cornfusion/segmentation/oracle.hpp"
+#include "cornfusion/sim/simulation.hpp"
+
+using namespace cornfusion;
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: corn-oracle-sweep EVAL.yaml [--stride N] [--no-post] [--variant NAME[:key=value,...]] ... [name:=value ...]\n"
+    "  Renders the frames the Evaluator of EVAL.yaml scores (every N-th, default 1) and prints the raw and\n"
+    "  post-processed leaf ICP of the oracle segmenter for each variant: the launch file's segmenter parameters\n"
+    "  with key=value (oracle parameters) changed. Without --variant: one, 'launch'. name:=value sets launch\n"
+    "  arguments (seed:=2, segmentation_params:=FILE).\n";
+
+/// An oracle parameter by name, as a setter from a double.
+using Setter = std::function<void(segmentation::OracleParams&, double)>;
+const std::map<std::string, Setter>& setters() {
+  using O = segmentation::OracleParams;
+  static const std::map<std::string, Setter> s = {
+      {"leaf_fragment_probability", [](O& o, double v) { o.leaf_fragment_probability = v; }},
+      {"edge_on_width_px", [](O& o, double v) { o.edge_on_width_px = v; }},
+      {"saturation_level", [](O& o, double v) { o.saturation_level = static_cast<int>(v); }},
+      {"stalk_split_probability", [](O& o, double v) { o.stalk_split_probability = v; }},
+      {"leaf_occlusion_split_probability", [](O& o, double v) { o.leaf_occlusion_split_probability = v; }},
+      {"boundary_jitter_px", [](O& o, double v) { o.boundary_jitter_px = v; }},
+      {"jitter_scale_px", [](O& o, double v) { o.jitter_scale_px = v; }},
+      {"min_area_px", [](O& o, double v) { o.min_area_px = v; }},
+      {"small_area_px", [](O& o, double v) { o.small_area_px = v; }},
+      {"small_miss_probability", [](O& o, double v) { o.small_miss_probability = v; }},
+      {"miss_probability", [](O& o, double v) { o.miss_probability = v; }},
+      {"class_confusion_probability", [](O& o, double v) { o.class_confusion_probability = v; }},
+      {"score_mean", [](O& o, double v) { o.score_mean = v; }},
+      {"score_sigma", [](O& o, double v) { o.score_sigma = v; }},
+  };
+  return s;
+}
+
+const runtime::ParamValues* parameters_of(const runtime::LaunchDescription& launch, const std::string& cls) {
+  for (const auto& p : launch.processes) {
+    for (const auto& c : p.components) {
+      if (c.class_name == cls) return &c.options.parameters;
+    }
+  }
+  return nullptr;
+}
+
+template <typename T>
+T get(const runtime::ParamValues& values, const std::string& name, T fallback) {
+  for (const auto& [k, v] : values) {
+    if (k != name) continue;
+    if (const auto* x = std::get_if<T>(&v)) return *x;
+    if constexpr (std::is_same_v<T, double>) {
+      if (const auto* i = std::get_if<int64_t>(&v)) return static_cast<double>(*i);
+    }
+  }
+  return fallback;
+}
+
+/// The oracle parameters of the launch file's Segmenter (defaults where it does not set them).
+segmentation::OracleParams oracle_of(const runtime::ParamValues& values) {
+  segmentation::OracleParams o;
+  for (const auto& [name, set] : setters()) {
+    for (const auto& [k, v] : values) {
+      if (k != name) continue;
+      if (const auto* d = std::get_if<double>(&v)) set(o, *d);
+      if (const auto* i = std::get_if<int64_t>(&v)) set(o, static_cast<double>(*i));
+    }
+  }
+  o.masks = get<bool>(values, "publish_masks", o.masks);
+  return o;
+}
+
+struct Variant {
+  std::string name;
+  std::vector<std::pair<std::string, double>> changes;
+};
+
+Variant parse_variant(const std::string& text) {
+  Variant v;
+  const auto colon = text.find(':');
+  v.name = text.substr(0, colon);
+  if (colon == std::string::npos) return v;
+  std::stringstream ss(text.substr(colon + 1));
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos) throw tools::UsageError("variant '" + v.name + "': '" + item + "' is not key=value");
+    const std::string key = item.substr(0, eq);
+    if (setters().count(key) == 0) throw tools::UsageError("variant '" + v.name + "': no oracle parameter '" + key + "'");
+    try {
+      v.changes.emplace_back(key, std::stod(item.substr(eq + 1)));
+    } catch (const std::exception&) {
+      throw tools::UsageError("variant '" + v.name + "': '" + item + "' has no number");
+    }
+  }
+  return v;
+}
+
+struct Frame {
+  int64_t stamp_ns = 0;
+  int group = 0;
+  uint32_t subject = 0;
+  cv::Mat ids, cls, rgb, depth_mm;
+};
+
+std::string pct(std::size_t complete, std::size_t counted) {
+  if (counted == 0) return "–";
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%.1f", 100.0 * static_cast<double>(complete) / static_cast<double>(counted));
+  return buf;
+}
+
+int run(tools::Args& args) {
+  std::string file;
+  std::vector<std::string> overrides;
+  std::vector<Variant> variants;
+  int64_t stride = 1;
+  bool post = true;
+  while (!args.done()) {
+    const std::string w = args.next();
+    if (w == "--stride") {
+      stride = args.integer(w, 1, 1000);
+    } else if (w == "--no-post") {
+      post = false;
+    } else if (w == "--variant") {
+      variants.push_back(parse_variant(args.value(w)));
+    } else if (tools::is_override(w)) {
+      overrides.push_back(w);
+    } else if (tools::is_option(w)) {
+      throw tools::UsageError("unknown option '" + w + "'");
+    } else if (file.empty()) {
+      file = w;
+    } else {
+      throw tools::UsageError("one launch file only");
+    }
+  }
+  if (file.empty()) throw tools::UsageError("no launch file");
+  if (variants.empty()) variants.push_back({"launch", {}});
+
+  tools::load_components();
+  const auto launch = tools::load_launch(file, overrides);
+  if (!launch) return tools::kExitUsage;
+  const auto* sim_values = parameters_of(*launch, "cornfusion::sim::FieldSimulator");
+  const auto* seg_values = parameters_of(*launch, "cornfusion::segmentation::Segmenter");
+  const auto* eval_values = parameters_of(*launch, "cornfusion::evaluation::Evaluator");
+  if (!sim_values || !seg_values || !eval_values) {
+    std::cerr << file << ": needs a FieldSimulator, a Segmenter and an Evaluator\n";
+    return tools::kExitUsage;
+  }
+  const sim::SimulationParams sp = runtime::ParamBinder<sim::SimulationParams>().build(*sim_values);
+  const segmentation::OracleParams base = oracle_of(*seg_values);
+  const uint64_t seed = static_cast<uint64_t>(get<int64_t>(*seg_values, "seed", 1));
+  evaluation::IcpParams icp;
+  icp.min_visible_px = static_cast<int>(get<int64_t>(*eval_values, "icp_min_visible_px", icp.min_visible_px));
+  icp.min_coverage = get<double>(*eval_values, "icp_min_coverage", icp.min_coverage);
+  icp.min_iou = get<double>(*eval_values, "icp_min_iou", icp.min_iou);
+  icp.boundary_tolerance_px =
+      static_cast<int>(get<int64_t>(*eval_values, "icp_boundary_tolerance_px", icp.boundary_tolerance_px));
+  const bool only_at_sites = get<bool>(*eval_values, "only_at_sites", false);
+  const bool subject_only = get<bool>(*eval_values, "icp_subject_only", false);
+  const std::string group_by = get<std::string>(*eval_values, "group_by", "auto");
+
+  leaf_postprocess::MaskPostprocessParams mpp;
+  leaf_postprocess::LeafMergeParams lmp;
+  leaf_postprocess::OverlapCheckParams ocp;
+  if (const auto* v = parameters_of(*launch, "cornfusion::leaf_postprocess::MaskPostprocess"))
+    mpp = runtime::ParamBinder<leaf_postprocess::MaskPostprocessParams>().build(*v);
+  if (const auto* v = parameters_of(*launch, "cornfusion::leaf_postprocess::LeafMerge"))
+    lmp = runtime::ParamBinder<leaf_postprocess::LeafMergeParams>().build(*v);
+  if (const auto* v = parameters_of(*launch, "cornfusion::leaf_postprocess::OverlapCheck"))
+    ocp = runtime::ParamBinder<leaf_postprocess::OverlapCheckParams>().build(*v);
+
+  // The frames the Evaluator scores (every stride-th).
+  const auto t0 = std::chrono::steady_clock::now();
+  sim::Simulation simulation(sp);
+  const int64_t start_ns = static_cast<int64_t>(std::llround(sp.start_time_s * 1e9));
+  const auto& k_px = simulation.camera()->intrinsics();
+  std::vector<Frame> frames;
+  int64_t selected = 0;
+  for (int64_t k = 0;; ++k) {
+    const int64_t t = simulation.camera_time_ns(k);
+    if (t == sim::Simulation::kNever || t > simulation.end_ns()) break;
+    const sim::ScenarioState s = simulation.state_at(static_cast<double>(t) * 1e-9);
+    if (only_at_sites && s.site == 0) continue;
+    if (selected++ % stride != 0) continue;
+    sim::CameraShot shot = simulation.camera_frame(k);
+    Frame f;
+    f.stamp_ns = start_ns + shot.t_ns;
+    const int site = static_cast<int>(shot.state.site), step = static_cast<int>(shot.state.step);
+    f.group = group_by == "none" ? 0 : group_by == "site" ? site : group_by == "step" ? step : (step != 0 ? step : site);
+    f.subject = simulation.subject_instance_id(shot.state);
+    f.ids = shot.frame.instance_id;
+    f.cls = shot.frame.object_class;
+    f.rgb = shot.frame.rgb8;
+    if (post) f.depth_mm = shot.frame.depth_mm;
+    frames.push_back(std::move(f));
+  }
+  const double render_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::cout << file << ": " << frames.size() << " of " << selected << " scored frames (stride " << stride
+            << "), rendered in " << static_cast<int>(render_s) << " s\n\n";
+
+  const std::vector<int> size_bins = {300, 400, 600, 1000, 2000, 5000, 1 << 30};
+  std::cout << "| variant | raw ICP % | post ICP % | raw min-max by group | post min-max by group | leaf-frames |"
+               " raw by visible px 300/400/600/1k/2k/5k+ | after masks / merge % | s |\n"
+               "|---|---:|---:|---|---|---:|---|---|---:|\n";
+  for (const Variant& v : variants) {
+    const auto v0 = std::chrono::steady_clock::now();
+    segmentation::OracleParams op = base;
+    for (const auto& [key, value] : v.changes) setters().at(key)(op, value);
+    evaluation::IcpTally raw, pst, after_masks, after_merge;  // the post-processing chain stage by stage
+    std::vector<std::pair<std::size_t, std::size_t>> by_size(size_bins.size() - 1);
+    for (const Frame& f : frames) {
+      const segmentation::OracleResult r = segmentation::oracle_segment(f.ids, f.cls, f.rgb, op, seed, f.stamp_ns);
+      auto score = [&](const common::InstanceSet& set) {
+        std::vector<evaluation::LeafRecognition> leaves = evaluation::recognise_leaves(f.ids, f.cls, set, icp);
+        if (subject_only) {
+          std::vector<evaluation::LeafRecognition> kept;
+          for (const auto& l : leaves) {
+            if (l.truth_id == f.subject) kept.push_back(l);
+          }
+          leaves = std::move(kept);
+        }
+        return leaves;
+      };
+      const auto leaves = score(r.set);
+      raw.add(leaves, f.group);
+      for (const auto& l : leaves) {
+        for (std::size_t b = 0; b + 1 < size_bins.size(); ++b) {
+          if (l.visible_px >= size_bins[b] && l.visible_px < size_bins[b + 1]) {
+            ++by_size[b].first;
+            by_size[b].second += l.complete ? 1 : 0;
+          }
+        }
+      }
+      if (post) {
+        leaf_postprocess::DepthFrame d;
+        d.depth_mm = f.depth_mm;
+        d.fx_px = k_px.fx_px;
+        d.fy_px = k_px.fy_px;
+        d.cx_px = k_px.cx_px;
+        d.cy_px = k_px.cy_px;
+        const auto m = leaf_postprocess::postprocess_masks(r.set, mpp);
+        after_masks.add(score(m.instances), f.group);
+        const auto g = leaf_postprocess::merge_leaves(m.instances, lmp, &d);
+        after_merge.add(score(g.instances), f.group);
+        const auto c = leaf_postprocess::check_overlap(g.instances, d, ocp);
+        pst.add(score(c.instances), f.group);
+      }
+    }
+    auto range = [](const evaluation::IcpTally& t) {
+      double lo = 1e9, hi = -1e9;
+      for (const auto& [g, n] : t.groups()) {
+        const double x = t.icp_pct(g);
+        if (std::isfinite(x)) {
+          lo = std::min(lo, x);
+          hi = std::max(hi, x);
+        }
+      }
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.1f-%.1f", lo, hi);
+      return lo <= hi ? std::string(buf) : std::string("–");
+    };
+    std::string sizes;
+    for (const auto& [n, c] : by_size) sizes += (sizes.empty() ? "" : " / ") + pct(c, n);
+    std::string name = v.name;
+    for (const auto& [key, value] : v.changes) {
+      std::ostringstream os;
+      os << value;
+      name += (name == v.name ? " (" : ", ") + key + "=" + os.str();
+    }
+    if (!v.changes.empty()) name += ")";
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - v0).count();
+    std::cout << "| " << name << " | " << pct(raw.complete(), raw.counted()) << " | "
+              << (post ? pct(pst.complete(), pst.counted()) : "–") << " | " << range(raw) << " | "
+              << (post ? range(pst) : "–") << " | " << raw.counted() << " | " << sizes << " | "
+              << (post ? pct(after_masks.complete(), after_masks.counted()) + " / " +
+                             pct(after_merge.complete(), after_merge.counted())
+                       : "–")
+              << " | " << static_cast<int>(s) << " |" << std::endl;
+  }
+  return tools::kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) { return tools::run_command("corn-oracle-sweep", kUsage, argc, argv, true, run); }
