@@ -16,11 +16,15 @@ arguments:
   fusion_mode: {default: "inverse_error", description: "confidence weights: inverse_error, paper_literal, noise_model"}
   registration: {default: "ndt_lm", description: "registration per sensor: ndt_lm or pcl_ndt"}
   main_cluster: {default: "largest", description: "screening: an object's main cluster, largest or nearest"}
+  depth_rms_k_per_m: {default: "0.005", description: "simulated depth RMS error = k z^2 [1/m] (noise sweeps)"}
+  lidar_far_accuracy_m: {default: "0.02", description: "simulated LiDAR accuracy (2 sigma) from 0.5 m [m]"}
+  gyro_noise_density: {default: "0.00024", description: "simulated gyro noise density [rad/s/sqrt(Hz)]"}
 
 include:
   - file: ../include/simulator.yaml
     args: {scenario: lab_ranging_points, seed: $(arg seed), free_running: $(arg free_running),
-           duration_s: $(arg duration_s), lockstep_topic: /eval/frame_done}
+           duration_s: $(arg duration_s), lockstep_topic: /eval/frame_done, depth_rms_k_per_m: $(arg depth_rms_k_per_m),
+           lidar_far_accuracy_m: $(arg lidar_far_accuracy_m), gyro_noise_density: $(arg gyro_noise_density)}
   - file: ../include/recognition.yaml
     args: {seed: $(arg seed), segmenter: $(arg segmenter), segmentation_params: $(arg segmentation_params)}
 
