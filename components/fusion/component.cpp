@@ -14,9 +14,10 @@
 //        extrinsics are unknown): x, y, z (float32), weight (float32; each object's points sum to 1),
 //        sensor (uint8: 0 LiDAR, 1 depth), instance_id (uint32).
 // Pairing: an input frame waits for the IMU slice of its stamp; it is processed when the slice arrives, or
-//   without gyro (imu_missing) when a later frame arrives first or more than max_pending_frames wait. Slices
-//   older than every pending frame are kept (max_pending_frames of them) so that a frame after a dropped
-//   one still integrates its whole interval.
+//   without gyro (imu_missing) when a later frame arrives first or more than max_pending_frames wait. Up to
+//   max_imu_slices slices newer than the last processed frame are kept (the slices' subscription runs ahead
+//   of the frames' when the stage is slower than the frame rate; imu_slices_dropped beyond), and a frame after
+//   a dropped one integrates every slice of its interval.
 // Bad input (counters; the stage never stops, every frame goes out):
 //   malformed_lidar_<code> / malformed_depth_<code>  a cloud that cannot be read: no points of it
 //   non_finite_points          NaN/Inf points skipped
@@ -25,7 +26,7 @@
 //   extrinsics_missing         no /tf_static path F <- IMU (no gyro comparison) or base_frame <- F
 //   bad_transform              a /tf_static entry that is not a rigid transform (ignored)
 //   time_reset, interval_gap   a stamp not after the previous frame's / more than max_interval_s after it
-// Also: tf_static_transforms, frames_in, frames_out, registration_<sensor>_<status>, sensor_<sensor>_<state>, fusion_<case>.
+// Also: tf_static_transforms, imu_slices_in, frames_in, frames_out, registration_<sensor>_<status>, sensor_<sensor>_<state>, fusion_<case>.
 #include <cmath>
 #include <cstdint>
 #include <deque>
@@ -60,6 +61,7 @@ struct MotionFusionStageParams : MotionFusionParams {
   std::string obstacles_topic = "/fusion/obstacles";
   std::string base_frame = "base_link";
   int max_pending_frames = 3;
+  int max_imu_slices = 50;
 
   template <typename B>
   static void describe(B& p) {
@@ -72,6 +74,9 @@ struct MotionFusionStageParams : MotionFusionParams {
     p.field("base_frame", &P::base_frame, "robot frame of the obstacle cloud and the odometry increment");
     p.field("max_pending_frames", &P::max_pending_frames, "frames waiting for their IMU slice before going without")
         .range(1, 100);
+    p.field("max_imu_slices", &P::max_imu_slices,
+            "IMU slices kept for frames not processed yet (the slices' subscription may run ahead of the frames')")
+        .range(2, 10000);
   }
 };
 
@@ -175,6 +180,7 @@ class MotionFusion : public runtime::Component {
   }
 
   void on_imu(CloudPtr m) {
+    count("imu_slices_in");
     const int64_t stamp = common::to_nanoseconds(m->header().stamp());
     slices_[stamp] = std::move(m);
     if (pending_.count(stamp)) {
@@ -204,7 +210,10 @@ class MotionFusion : public runtime::Component {
   }
 
   void trim_slices() {
-    while (slices_.size() > static_cast<std::size_t>(p_.max_pending_frames) + 2) slices_.erase(slices_.begin());
+    while (slices_.size() > static_cast<std::size_t>(p_.max_imu_slices)) {
+      slices_.erase(slices_.begin());
+      count("imu_slices_dropped");
+    }
   }
 
   /// Gyro samples (absolute stamps) of the slices in (previous, stamp]; counts an unreadable slice.

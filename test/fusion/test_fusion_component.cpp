@@ -391,6 +391,30 @@ TEST_F(MotionFusionComponentTest, BadInputIsCountedAndEveryFrameStillGoesOut) {
   EXPECT_EQ(count("frames_out"), 6u);
 }
 
+// A stage slower than the frame rate: the IMU slices' subscription runs ahead of the frames'. Slices of frames
+// not processed yet are kept (up to max_imu_slices), so every frame still gets its gyro comparison.
+TEST_F(MotionFusionComponentTest, SlicesArrivingFarAheadOfTheirFramesAreKept) {
+  for (const int64_t keep : {int64_t{50}, int64_t{5}}) {
+    SCOPED_TRACE(keep);
+    start({{"max_imu_slices", keep}});
+    const int n = 10;
+    for (int i = 0; i < n; ++i) src_->imu.publish(imu_slice(kT0 + i * kPeriod));
+    ASSERT_TRUE(Container::wait_for([&] { return count("imu_slices_in") == n; }, std::chrono::seconds(5)));
+    for (int i = 0; i < n; ++i) src_->objects.publish(frame_objects(i, kT0 + i * kPeriod));
+    wait_outputs(static_cast<std::size_t>(n));
+    if (keep == 50) {
+      EXPECT_EQ(count("imu_missing"), 0u);
+      EXPECT_EQ(count("imu_slices_dropped"), 0u);
+      for (int i = 1; i < n; ++i) EXPECT_EQ(motion(static_cast<std::size_t>(i))->objects()[0].fusion_case(), ow::CASE_BOTH) << i;
+    } else {  // too few kept: the oldest frames lose theirs, counted
+      EXPECT_EQ(count("imu_slices_dropped"), 5u);
+      EXPECT_GE(count("imu_missing"), 4u);
+    }
+    c_->shutdown(true);
+    c_.reset();
+  }
+}
+
 TEST_F(MotionFusionComponentTest, WithoutExtrinsicsTheCloudStaysInThePointsFrame) {
   start({}, /*with_tf=*/false);
   send(0);
