@@ -9,7 +9,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(POLYCLIPPING REQUIRED IMPORTED_TARGET polyclipping)
 cornfusion_library(cornfusion_leaf_postprocess
   SOURCES src/error.cpp src/depth.cpp src/region.cpp src/raster.cpp src/mask_postprocess.cpp
-    src/leaf_merge.cpp src/euclidean_cluster.cpp src/overlap_check.cpp
+    src/region_cells.cpp src/leaf_merge.cpp src/euclidean_cluster.cpp src/overlap_check.cpp
   DEPS cornfusion_common Eigen3::Eigen opencv_core
   PRIVATE_DEPS opencv_imgproc PkgConfig::POLYCLIPPING)
 # ---- end leaf post-processing algorithms ---------------------------------------------------------

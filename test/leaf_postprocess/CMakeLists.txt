@@ -3,6 +3,7 @@
 # ---- leaf post-processing algorithms (cornfusion_leaf_postprocess) ------------------------------
 cornfusion_gtest(test_leaf_postprocess_mask SOURCES test_mask_postprocess.cpp DEPS cornfusion_leaf_postprocess opencv_imgproc)
 cornfusion_gtest(test_leaf_postprocess_region SOURCES test_region.cpp DEPS cornfusion_leaf_postprocess opencv_imgproc)
+cornfusion_gtest(test_leaf_postprocess_region_cells SOURCES test_region_cells.cpp DEPS cornfusion_leaf_postprocess opencv_imgproc)
 cornfusion_gtest(test_leaf_postprocess_merge SOURCES test_leaf_merge.cpp DEPS cornfusion_leaf_postprocess opencv_imgproc)
 cornfusion_gtest(test_leaf_postprocess_overlap SOURCES test_overlap_check.cpp DEPS cornfusion_leaf_postprocess opencv_imgproc)
 # Against an independent implementation: Shapely (GEOS buffer) via /usr/bin/python3 (Debian

@@ -156,6 +156,33 @@ TEST_P(LeafMerging, MetricRadiusFollowsDepth) {
   EXPECT_EQ(c.radius_px[0], 1.0);
 }
 
+// The depth gate compares the two fragments' median depths near their contact: each one's pixels within
+// r_i + r_j (10 px here) of the other's.
+TEST_P(LeafMerging, DepthGateRefusesALinkAcrossADepthStepAtTheContact) {
+  const LeafMergeParams p = params(GetParam(), 5.0);  // max_depth_step_m 0.05 (the default)
+  DepthFrame d = test::flat_depth(0.5);
+  test::paint_depth(d, rect(136, 100, 30, 20), 0.6);  // the right fragment (gap 6 px) 0.1 m behind
+  const LeafMergeResult res = merge_leaves(two_leaves(6.0), p, &d);
+  EXPECT_EQ(res.instances.instances.size(), 2u);
+  EXPECT_EQ(res.links_refused_by_depth, 1u);
+}
+
+TEST_P(LeafMerging, DepthGateLooksOnlyNearTheContact) {
+  const LeafMergeParams p = params(GetParam(), 5.0);
+  DepthFrame d = test::flat_depth(0.5);
+  // The right fragment (x 136-166) is far behind except within 10 px of the left one (x <= 140): the
+  // fragments' own medians differ by 0.4 m, their depths at the contact agree.
+  test::paint_depth(d, rect(143, 100, 30, 20), 0.9);
+  LeafMergeResult res = merge_leaves(two_leaves(6.0), p, &d);
+  EXPECT_EQ(res.instances.instances.size(), 1u);
+  EXPECT_EQ(res.links_refused_by_depth, 0u);
+  // The step moved into the contact zone: refused.
+  test::paint_depth(d, rect(136, 100, 30, 20), 0.9);
+  res = merge_leaves(two_leaves(6.0), p, &d);
+  EXPECT_EQ(res.instances.instances.size(), 2u);
+  EXPECT_EQ(res.links_refused_by_depth, 1u);
+}
+
 INSTANTIATE_TEST_SUITE_P(Methods, LeafMerging, ::testing::Values(OffsetMethod::kCircles, OffsetMethod::kExactOffset),
                          [](const ::testing::TestParamInfo<OffsetMethod>& i) { return std::string(to_string(i.param)); });
 

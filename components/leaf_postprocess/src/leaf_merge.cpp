@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 
 #include <opencv2/imgproc.hpp>
 
 #include "cornfusion/leaf_postprocess/error.hpp"
+#include "cornfusion/leaf_postprocess/region_cells.hpp"
 #include "cornfusion/common/param_validator.hpp"
 #include "raster.hpp"
 
@@ -82,35 +84,77 @@ ExpansionOptions expansion_options(const LeafMergeParams& p, double radius_px) {
 
 namespace {
 
-/// Median valid depth [m] of `a`'s pixels within `reach_px` of `b`'s pixels (-1 with fewer than 5 samples).
-double depth_near(const detail::PlacedMask& a, const detail::PlacedMask& b, double reach_px, const DepthFrame& depth,
-                  double min_m, double max_m) {
-  const int reach = static_cast<int>(std::ceil(reach_px));
-  const cv::Rect ra(a.origin, a.mask.size()), rb(b.origin, b.mask.size());
+constexpr double kCoverCellPx = 2.0;  // cell of the expanded regions' covers [px]
+
+/// The non-zero cells of cv::getStructuringElement(MORPH_ELLIPSE, 2 reach + 1) (the disc cv::dilate
+/// would use), as row runs of offsets from its centre: dy, dx0..dx1.
+struct KernelRun {
+  int dy, dx0, dx1;
+};
+
+std::vector<KernelRun> ellipse_runs(int reach) {
+  if (reach <= 0) return {{0, 0, 0}};
+  const cv::Mat k = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * reach + 1, 2 * reach + 1));
+  std::vector<KernelRun> runs;
+  for (int y = 0; y < k.rows; ++y) {
+    const uint8_t* row = k.ptr<uint8_t>(y);
+    for (int x = 0; x < k.cols; ++x) {
+      if (row[x] == 0) continue;
+      const int x0 = x;
+      while (x + 1 < k.cols && row[x + 1] != 0) ++x;
+      runs.push_back({y - reach, x0 - reach, x - reach});
+    }
+  }
+  return runs;
+}
+
+/// A placed mask with, per row, the number of its non-zero pixels left of each column (CV_32SC1,
+/// rows x (cols + 1)): whether a row run holds a pixel is one subtraction.
+struct RowCounts {
+  cv::Rect rect;
+  cv::Mat counts;
+  bool any(int v, int u0, int u1) const {  // image row v, image columns [u0, u1]
+    const int y = v - rect.y;
+    if (y < 0 || y >= rect.height) return false;
+    const int x0 = std::max(u0 - rect.x, 0), x1 = std::min(u1 - rect.x, rect.width - 1);
+    if (x0 > x1) return false;
+    const int32_t* c = counts.ptr<int32_t>(y);
+    return c[x1 + 1] != c[x0];
+  }
+};
+
+RowCounts row_counts(const detail::PlacedMask& m) {
+  RowCounts r{cv::Rect(m.origin, m.mask.size()), cv::Mat(m.mask.rows, m.mask.cols + 1, CV_32SC1)};
+  for (int y = 0; y < m.mask.rows; ++y) {
+    const uint8_t* src = m.mask.ptr<uint8_t>(y);
+    int32_t* c = r.counts.ptr<int32_t>(y);
+    c[0] = 0;
+    for (int x = 0; x < m.mask.cols; ++x) c[x + 1] = c[x] + (src[x] != 0 ? 1 : 0);
+  }
+  return r;
+}
+
+/// Median valid depth [m] of `a`'s pixels within `runs` (ellipse_runs(reach)) of `b`'s pixels, i.e. under
+/// `b`'s mask dilated by that disc (-1 with fewer than 5 samples). Only `a`'s pixels with a valid depth are
+/// tested, each against the disc's rows: no raster of the dilation. `z`: scratch.
+double depth_near(const detail::PlacedMask& a, const RowCounts& b, int reach, const std::vector<KernelRun>& runs,
+                  const DepthFrame& depth, double min_m, double max_m, std::vector<double>& z) {
+  const cv::Rect ra(a.origin, a.mask.size()), rb = b.rect;
   const cv::Rect near_b(rb.x - reach, rb.y - reach, rb.width + 2 * reach, rb.height + 2 * reach);
   const cv::Rect roi = ra & near_b & cv::Rect(0, 0, depth.depth_mm.cols, depth.depth_mm.rows);
   if (roi.area() <= 0) return -1.0;
-  // b's pixels dilated by the reach, in roi coordinates.
-  cv::Mat bm = cv::Mat::zeros(roi.size(), CV_8UC1);
-  const cv::Rect rb_roi = rb & cv::Rect(roi.x - reach, roi.y - reach, roi.width + 2 * reach, roi.height + 2 * reach);
-  cv::Mat big = cv::Mat::zeros(roi.height + 2 * reach, roi.width + 2 * reach, CV_8UC1);
-  if (rb_roi.area() > 0) {
-    b.mask(cv::Rect(rb_roi.x - rb.x, rb_roi.y - rb.y, rb_roi.width, rb_roi.height))
-        .copyTo(big(cv::Rect(rb_roi.x - roi.x + reach, rb_roi.y - roi.y + reach, rb_roi.width, rb_roi.height)));
-  }
-  if (reach > 0) {
-    cv::dilate(big, big, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * reach + 1, 2 * reach + 1)));
-  }
-  big(cv::Rect(reach, reach, roi.width, roi.height)).copyTo(bm);
-  std::vector<double> z;
-  for (int v = 0; v < roi.height; ++v) {
-    const uint8_t* am = a.mask.ptr<uint8_t>(roi.y - ra.y + v) + (roi.x - ra.x);
-    const uint8_t* near = bm.ptr<uint8_t>(v);
-    const uint16_t* d = depth.depth_mm.ptr<uint16_t>(roi.y + v) + roi.x;
-    for (int u = 0; u < roi.width; ++u) {
-      if (am[u] == 0 || near[u] == 0 || d[u] == 0) continue;
-      const double m = d[u] * 1e-3;
-      if (m >= min_m && m <= max_m) z.push_back(m);
+  z.clear();
+  for (int v = roi.y; v < roi.y + roi.height; ++v) {
+    const uint8_t* am = a.mask.ptr<uint8_t>(v - ra.y) + (roi.x - ra.x);
+    const uint16_t* d = depth.depth_mm.ptr<uint16_t>(v) + roi.x;
+    for (int k = 0; k < roi.width; ++k) {
+      if (am[k] == 0 || d[k] == 0) continue;
+      const double m = d[k] * 1e-3;
+      if (!(m >= min_m && m <= max_m)) continue;
+      const int u = roi.x + k;
+      const bool near = std::any_of(runs.begin(), runs.end(),
+                                    [&](const KernelRun& r) { return b.any(v + r.dy, u + r.dx0, u + r.dx1); });
+      if (near) z.push_back(m);
     }
   }
   if (z.size() < 5) return -1.0;
@@ -165,6 +209,7 @@ LeafMergeResult merge_leaves(const InstanceSet& in, const LeafMergeParams& p, co
   std::vector<std::vector<Contour>> geometry(n);
   std::vector<Region> expanded(n);
   std::vector<cv::Rect2d> box(n);
+  std::vector<CellCover> cover(n);  // settles most pairs before intersect()
   std::vector<bool> leaf(n, false);
   for (std::size_t i = 0; i < n; ++i) {
     const common::Instance& inst = in.instances[i];
@@ -190,22 +235,37 @@ LeafMergeResult merge_leaves(const InstanceSet& in, const LeafMergeParams& p, co
     expanded[i] = expand(geometry[i], expansion_options(p, r), &stats);
     result.spacing_widened += stats.spacing_widened ? 1 : 0;
     box[i] = bounds(expanded[i]);
+    cover[i] = cell_cover(expanded[i], kCoverCellPx);
   }
+
+  // The depth gate's per-fragment row counts, and the disc of the last reach asked for.
+  std::vector<RowCounts> counts(gate ? n : 0);
+  for (std::size_t i = 0; i < counts.size(); ++i) {
+    if (leaf[i] && !pixels[i].mask.empty()) counts[i] = row_counts(pixels[i]);
+  }
+  std::vector<KernelRun> runs;
+  int runs_reach = -1;
+  std::vector<double> z;  // depth samples, reused
 
   UnionFind uf(n);
   for (std::size_t i = 0; i < n; ++i) {
     if (!leaf[i]) continue;
     for (std::size_t j = i + 1; j < n; ++j) {
       if (!leaf[j] || uf.find(i) == uf.find(j) || !boxes_touch(box[i], box[j])) continue;
-      if (!(area_px2(intersect(expanded[i], expanded[j])) > p.min_overlap_px2)) continue;
+      const std::optional<bool> settled = overlap_exceeds(cover[i], cover[j], p.min_overlap_px2);
+      if (!(settled ? *settled : area_px2(intersect(expanded[i], expanded[j])) > p.min_overlap_px2)) continue;
       if (p.keep_touching_apart && !pixels[i].mask.empty() && !pixels[j].mask.empty() && touching(pixels[i], pixels[j])) {
         ++result.links_refused_touching;
         continue;
       }
       if (gate && !pixels[i].mask.empty() && !pixels[j].mask.empty()) {
-        const double reach = result.radius_px[i] + result.radius_px[j];
-        const double zi = depth_near(pixels[i], pixels[j], reach, *depth, p.min_depth_m, p.max_depth_m);
-        const double zj = depth_near(pixels[j], pixels[i], reach, *depth, p.min_depth_m, p.max_depth_m);
+        const int reach = static_cast<int>(std::ceil(result.radius_px[i] + result.radius_px[j]));
+        if (reach != runs_reach) {
+          runs = ellipse_runs(reach);
+          runs_reach = reach;
+        }
+        const double zi = depth_near(pixels[i], counts[j], reach, runs, *depth, p.min_depth_m, p.max_depth_m, z);
+        const double zj = depth_near(pixels[j], counts[i], reach, runs, *depth, p.min_depth_m, p.max_depth_m, z);
         if (zi > 0.0 && zj > 0.0 && std::abs(zi - zj) > p.max_depth_step_m) {
           ++result.links_refused_by_depth;
           continue;
