@@ -8,8 +8,12 @@
 // frames_incomplete and dropped (never evaluated on partial inputs); so are those still waiting at the end.
 // After scoring or dropping a frame it publishes a std_msgs/Header with the frame's stamp on ack_topic: the
 // simulator's lockstep_topic, so a free-running evaluation waits for the slowest stage instead of dropping.
-// Outputs: out_dir/icp_frames.csv (one row per frame, series and counted truth leaf), out_dir/summary.json,
-// out_dir/report.md.
+// Optional, scored against the GroundTruth objects of the same stamp (LiDAR sweep stamps) as they arrive, never
+// holding up the acknowledgement: feature_topics (CornFeatures, ranging errors), stalk_topics (StalkArray, stalk
+// clustering success per plant, stalk_scoring.hpp), stalk_track_topic (StalkTracks, track id stability).
+// Outputs: out_dir/icp_frames.csv (one row per frame, series and counted truth leaf), ranging_frames.csv,
+// stalk_frames.csv (one row per stalk frame, series and plant), stalk_tracks.csv (one row per track frame and
+// plant seen), out_dir/summary.json, out_dir/report.md.
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
@@ -23,6 +27,8 @@
 #include "corn_msgs/msg/CornFeatures.h"
 #include "corn_msgs/msg/GroundTruth.h"
 #include "corn_msgs/msg/InstanceArray.h"
+#include "corn_msgs/msg/StalkArray.h"
+#include "corn_msgs/msg/StalkTracks.h"
 #include "cornfusion/common/image.hpp"
 #include "cornfusion/common/instances.hpp"
 #include "cornfusion/common/message_error.hpp"
@@ -30,6 +36,7 @@
 #include "cornfusion/evaluation/icp.hpp"
 #include "cornfusion/evaluation/ranging_error.hpp"
 #include "cornfusion/evaluation/report.hpp"
+#include "cornfusion/evaluation/stalk_scoring.hpp"
 #include "cornfusion/runtime/registry.hpp"
 #include "sensor_msgs/msg/Image.h"
 #include "std_msgs/msg/Header.h"
@@ -54,6 +61,10 @@ struct EvaluatorParams {
   std::vector<std::string> feature_topics;   ///< CornFeatures to score against the truth objects (ranging)
   std::vector<std::string> feature_labels;   ///< one per feature topic (summary keys range_err_cm.<label>)
   int max_pending_features = 100;
+  std::vector<std::string> stalk_topics;     ///< StalkArray topics scored for stalk clustering success
+  std::vector<std::string> stalk_labels;     ///< one per stalk topic (summary keys stalks_clustered.<label>)
+  std::string stalk_track_topic;             ///< StalkTracks scored for track id stability ("" = none)
+  double stalk_max_distance_m = 0.0;         ///< score plants whose stalk's true mean distance is at most this (0 = all)
 
   static void describe(runtime::ParamBinder<EvaluatorParams>& p) {
     p.field("scenario", &EvaluatorParams::scenario, "scenario name printed in the report");
@@ -86,7 +97,22 @@ struct EvaluatorParams {
             "CornFeatures topics whose leaves' and stalks' distances are scored against GroundTruth objects");
     p.field("feature_labels", &EvaluatorParams::feature_labels, "one label per feature topic (e.g. fused, lidar, depth)");
     p.field("max_pending_features", &EvaluatorParams::max_pending_features,
-            "feature frames waiting for their truth frame before the oldest is dropped").range(1, 100000);
+            "feature, stalk and track frames waiting for their truth frame before the oldest is dropped")
+        .range(1, 100000);
+    p.field("stalk_topics", &EvaluatorParams::stalk_topics,
+            "StalkArray topics whose stalks are scored per plant against GroundTruth objects (clustering success)");
+    p.field("stalk_labels", &EvaluatorParams::stalk_labels, "one label per stalk topic (e.g. fill_dbscan, dbscan_3d)");
+    p.field("stalk_track_topic", &EvaluatorParams::stalk_track_topic,
+            "StalkTracks topic scored for track id stability per plant (empty: none)");
+    p.field("stalk_max_distance_m", &EvaluatorParams::stalk_max_distance_m,
+            "score only the plants whose stalk's true mean distance from base_link is at most this (0 = every plant "
+            "in view; field_row: the 8 plants of the paper's protocol per site) [m]")
+        .range(0.0, 1000.0);
+    p.check("stalk_labels", [](const EvaluatorParams& v) {
+      return v.stalk_labels.size() == v.stalk_topics.size()
+                 ? std::string()
+                 : "needs one label per stalk topic (" + std::to_string(v.stalk_topics.size()) + ")";
+    });
     p.check("feature_labels", [](const EvaluatorParams& v) {
       return v.feature_labels.size() == v.feature_topics.size()
                  ? std::string()
@@ -125,6 +151,23 @@ class Evaluator : public runtime::Component {
                       "stamp_ns,site,series,truth_id,class,true_mean_m,error_mean_m,error_hull_max_m\n");
       ranging_csv_.open(p_.out_dir + "/ranging_frames.csv", std::ios::app);
     }
+    for (std::size_t k = 0; k < p_.stalk_topics.size(); ++k) {
+      StalkSeries s;
+      s.label = p_.stalk_labels[k];
+      s.topic = p_.stalk_topics[k];
+      result_.stalks.push_back(std::move(s));
+    }
+    if (!p_.stalk_topics.empty()) {
+      write_text_file(p_.out_dir + "/stalk_frames.csv",
+                      "stamp_ns,site,step,series,plant_id,instances,stalks_holding,instances_lost,foreign_instances,"
+                      "stalk_id,outcome\n");
+      stalk_csv_.open(p_.out_dir + "/stalk_frames.csv", std::ios::app);
+    }
+    result_.track_topic = p_.stalk_track_topic;
+    if (!p_.stalk_track_topic.empty()) {
+      write_text_file(p_.out_dir + "/stalk_tracks.csv", "stamp_ns,site,step,plant_id,track_id\n");
+      track_csv_.open(p_.out_dir + "/stalk_tracks.csv", std::ios::app);
+    }
     ack_pub_ = publisher<std_msgs::msg::Header>(p_.ack_topic, runtime::Qos::reliable());
 
     runtime::Qos q = runtime::Qos::sensor_data();
@@ -140,7 +183,7 @@ class Evaluator : public runtime::Component {
     runtime::Qos r = runtime::Qos::reliable();
     r.depth = 100;
     subscribe<corn_msgs::msg::GroundTruth>("/ground_truth/frame", r, [this](std::shared_ptr<const corn_msgs::msg::GroundTruth> m) {
-      if (!m->objects().empty() && !p_.feature_topics.empty()) on_truth_objects(m);
+      if (!m->objects().empty() && needs_truth_objects()) on_truth_objects(m);
       pending(m->header().stamp()).truth = m;
       try_evaluate();
     });
@@ -150,6 +193,20 @@ class Evaluator : public runtime::Component {
                                                 features_.push_back({k, m});
                                                 score_features();
                                               });
+    }
+    for (std::size_t k = 0; k < p_.stalk_topics.size(); ++k) {
+      subscribe<corn_msgs::msg::StalkArray>(p_.stalk_topics[k], r,
+                                            [this, k](std::shared_ptr<const corn_msgs::msg::StalkArray> m) {
+                                              stalk_frames_.push_back({k, m});
+                                              score_stalk_frames();
+                                            });
+    }
+    if (!p_.stalk_track_topic.empty()) {
+      subscribe<corn_msgs::msg::StalkTracks>(p_.stalk_track_topic, r,
+                                             [this](std::shared_ptr<const corn_msgs::msg::StalkTracks> m) {
+                                               track_frames_.push_back(m);
+                                               score_stalk_frames();
+                                             });
     }
     // Instance arrays: best effort accepts both reliable and best-effort publishers (stages differ).
     for (std::size_t k = 0; k < p_.instance_topics.size(); ++k) {
@@ -211,6 +268,87 @@ class Evaluator : public runtime::Component {
     }
   }
 
+  bool needs_truth_objects() const {
+    return !p_.feature_topics.empty() || !p_.stalk_topics.empty() || !p_.stalk_track_topic.empty();
+  }
+
+  /// The group of a frame: GroundTruth step, site, or none, as group_by says.
+  int group_of(int site, int step) const {
+    return p_.group_by == "none" ? 0 : p_.group_by == "site" ? site : p_.group_by == "step" ? step : (step != 0 ? step : site);
+  }
+
+  std::map<uint32_t, TruthInstance> truth_instances(const corn_msgs::msg::GroundTruth& g) const {
+    std::map<uint32_t, TruthInstance> t;
+    for (const auto& o : g.objects()) {
+      const bool in_range = p_.stalk_max_distance_m <= 0.0 || o.mean_distance_m() <= p_.stalk_max_distance_m;
+      t[o.instance_id()] = TruthInstance{o.object_class(), o.plant_id(), in_range};
+    }
+    return t;
+  }
+
+  /// Scores every waiting stalk and track frame whose truth frame is there; drops the oldest beyond the bound.
+  void score_stalk_frames() {
+    for (auto it = stalk_frames_.begin(); it != stalk_frames_.end();) {
+      const auto& [k, f] = *it;
+      const int64_t t = common::to_nanoseconds(f->header().stamp());
+      const auto truth = truth_objects_.find(t);
+      if (truth == truth_objects_.end()) {
+        ++it;
+        continue;
+      }
+      const int site = static_cast<int>(truth->second->site()), step = static_cast<int>(truth->second->step());
+      if (!(p_.only_at_sites && site == 0)) {
+        std::vector<OutputStalk> stalks;
+        for (const auto& s : f->stalks()) stalks.push_back(OutputStalk{s.id(), s.fragment_ids()});
+        StalkFrameExtras extras;
+        const auto scores = score_stalks(f->instance_ids_in(), stalks, truth_instances(*truth->second), &extras);
+        StalkSeries& series = result_.stalks[k];
+        series.tally.add(scores, group_of(site, step));
+        ++series.frames;
+        series.instances_without_truth += extras.instances_without_truth;
+        series.stalks_without_plant_stalk += extras.stalks_without_plant_stalk;
+        if (extras.instances_without_truth > 0) count("stalk_instances_without_truth_" + series.label, extras.instances_without_truth);
+        for (const PlantStalkScore& s : scores) {
+          stalk_csv_ << t << ',' << site << ',' << step << ',' << series.label << ',' << s.plant_id << ',' << s.instances
+                     << ',' << s.stalks_holding << ',' << s.instances_lost << ',' << s.foreign_instances << ','
+                     << s.stalk_id << ',' << to_string(s.outcome) << '\n';
+        }
+        stalk_csv_.flush();
+        count("stalk_frames_scored");
+      }
+      it = stalk_frames_.erase(it);
+    }
+    for (auto it = track_frames_.begin(); it != track_frames_.end();) {
+      const int64_t t = common::to_nanoseconds((*it)->header().stamp());
+      const auto truth = truth_objects_.find(t);
+      if (truth == truth_objects_.end()) {
+        ++it;
+        continue;
+      }
+      const int site = static_cast<int>(truth->second->site()), step = static_cast<int>(truth->second->step());
+      if (!(p_.only_at_sites && site == 0)) {
+        std::vector<SeenTrack> seen;
+        for (const auto& tr : (*it)->tracks()) {
+          if (tr.frames_since_seen() == 0) seen.push_back(SeenTrack{tr.track_id(), tr.fragment_ids()});
+        }
+        for (const auto& [plant, id] : result_.tracks.add(seen, truth_instances(*truth->second))) {
+          track_csv_ << t << ',' << site << ',' << step << ',' << plant << ',' << id << '\n';
+        }
+        track_csv_.flush();
+        count("track_frames_scored");
+      }
+      it = track_frames_.erase(it);
+    }
+    while (stalk_frames_.size() > static_cast<std::size_t>(p_.max_pending_features)) {
+      stalk_frames_.erase(stalk_frames_.begin());
+      count("stalk_frames_without_truth");
+    }
+    while (track_frames_.size() > static_cast<std::size_t>(p_.max_pending_features)) {
+      track_frames_.erase(track_frames_.begin());
+      count("track_frames_without_truth");
+    }
+  }
+
   void evaluate(int64_t stamp_ns, const Pending& f) {
     cv::Mat ids, cls;
     try {
@@ -230,8 +368,7 @@ class Evaluator : public runtime::Component {
       count("frames_between_sites");
       return;
     }
-    const int group = p_.group_by == "none" ? 0 : p_.group_by == "site" ? site : p_.group_by == "step" ? step
-                                                                                                 : (step != 0 ? step : site);
+    const int group = group_of(site, step);
     if (p_.group_by == "auto" && result_.frames_evaluated == 0) result_.group_name = step != 0 ? "step" : "site";
     for (std::size_t k = 0; k < f.instances.size(); ++k) {
       std::vector<LeafRecognition> leaves;
@@ -270,6 +407,7 @@ class Evaluator : public runtime::Component {
     truth_objects_[common::to_nanoseconds(m->header().stamp())] = m;
     while (truth_objects_.size() > 400) truth_objects_.erase(truth_objects_.begin());
     score_features();
+    score_stalk_frames();
   }
 
   static RangedDistances distances(uint32_t id, uint8_t cls, double mean, const corn_msgs::msg::HullFeatures& h) {
@@ -346,6 +484,9 @@ class Evaluator : public runtime::Component {
   std::map<int64_t, std::shared_ptr<const corn_msgs::msg::GroundTruth>> truth_objects_;
   std::vector<std::pair<std::size_t, std::shared_ptr<const corn_msgs::msg::CornFeatures>>> features_;
   std::ofstream ranging_csv_;
+  std::vector<std::pair<std::size_t, std::shared_ptr<const corn_msgs::msg::StalkArray>>> stalk_frames_;
+  std::vector<std::shared_ptr<const corn_msgs::msg::StalkTracks>> track_frames_;
+  std::ofstream stalk_csv_, track_csv_;
 };
 
 }  // namespace cornfusion::evaluation

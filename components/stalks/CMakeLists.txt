@@ -19,8 +19,11 @@ install(TARGETS corn-stalks RUNTIME DESTINATION bin)
 # ---- end corn stalks -----------------------------------------------------------------------------
 
 # ---- stalks component ----
-# cornfusion::stalks::StalkClustering: /fusion/object_points + /tf_static -> /stalks/objects (FILL-DBSCAN
-# of the stalk instances, leaves passed through). TransformTree from cornfusion_projection.
-cornfusion_component(cornfusion_stalks_component SOURCES component.cpp
+# cornfusion::stalks::StalkClustering (component.cpp): /fusion/object_points + /tf_static -> /stalks/objects
+# (FILL-DBSCAN or the plain 3D DBSCAN baseline of the stalk instances, leaves passed through) and
+# /stalks/clusters (StalkArray). cornfusion::stalks::StalkTracking (tracking_component.cpp): /stalks/clusters +
+# odometry (/fusion/motion, or the truth pose, or none) -> /stalks/tracks (StalkTracks), /stalks/rows
+# (RowLines). TransformTree from cornfusion_projection.
+cornfusion_component(cornfusion_stalks_component SOURCES component.cpp tracking_component.cpp
   DEPS cornfusion_stalks cornfusion_projection cornfusion_common)
 # ---- end stalks component ----

@@ -6,7 +6,12 @@
 // In:  input_topic (default /fusion/object_points, corn_msgs/ObjectPointsArray; points in header.frame_id),
 //      /tf_static (tf2_msgs/TFMessage, latched): the up vector is base_frame's z axis expressed in the
 //      points' frame, R_points_base · z_base.
-// Out: output_topic (default /stalks/objects, corn_msgs/ObjectPointsArray): the same header; the objects in
+// Out: stalks_topic (default /stalks/clusters, corn_msgs/StalkArray): per frame, the stalks found (fragment ids,
+//      centre in the points' frame, diameter, extent, point count), the up vector used and the stalk instances that
+//      had points to cluster (instance_ids_in; what the Evaluator scores against the truth); every frame goes out.
+//      method: fill_dbscan (the paper's) or dbscan_3d (plain DBSCAN in 3D of all the stalk points, the baseline
+//      of paper 3.3: a stalk split by a leaf stays in pieces).
+//      output_topic (default /stalks/objects, corn_msgs/ObjectPointsArray): the same header; the objects in
 //      input order, every non-stalk object unchanged, each stalk once, at the place of its first instance:
 //      instance_id = the smallest instance id of its fragments (ObjectPoints has no field for the others),
 //      lidar_points / depth_points = its member points of each sensor (float32 x, y, z, the array's header);
@@ -39,6 +44,7 @@
 
 #include "corn_msgs/msg/ObjectClass.h"
 #include "corn_msgs/msg/ObjectPointsArray.h"
+#include "corn_msgs/msg/StalkArray.h"
 #include "cornfusion/common/message_error.hpp"
 #include "cornfusion/common/point_cloud2.hpp"
 #include "cornfusion/projection/transform_tree.hpp"
@@ -54,6 +60,9 @@ namespace cornfusion::stalks {
 struct StalkClusteringParams : FillDbscanParams {
   std::string input_topic = "/fusion/object_points";  ///< ContourScreening's output
   std::string output_topic = "/stalks/objects";
+  std::string stalks_topic = "/stalks/clusters";
+  /// "fill_dbscan" (paper 2.4) or "dbscan_3d" (plain 3D DBSCAN of all the stalk points: the baseline).
+  std::string method = "fill_dbscan";
   /// Which of an object's points are clustered: "depth" (the paper's), "lidar", or "both" together.
   std::string points = "depth";
   /// Where the up (anti-gravity) vector comes from: "base_link", the z axis of base_frame through the
@@ -79,6 +88,10 @@ struct StalkClusteringParams : FillDbscanParams {
     FillDbscanParams::describe(base);
     p.field("input_topic", &P::input_topic, "ObjectPointsArray in (ContourScreening's output)");
     p.field("output_topic", &P::output_topic, "ObjectPointsArray out: one object per stalk, leaves unchanged");
+    p.field("stalks_topic", &P::stalks_topic, "StalkArray out: the stalks (fragments, centre, diameter) per frame");
+    p.field("method", &P::method,
+            "fill_dbscan (paper 2.4) or dbscan_3d (plain 3D DBSCAN with segment_eps_m / segment_min_points: the baseline)")
+        .choices({"fill_dbscan", "dbscan_3d"});
     p.field("points", &P::points, "which points of an object to cluster").choices({"depth", "lidar", "both"});
     p.field("up_source", &P::up_source, "up vector: base_frame's z axis through /tf_static").choices({"base_link"});
     p.field("base_frame", &P::base_frame, "robot frame whose z axis is up");
@@ -116,6 +129,7 @@ class StalkClustering : public runtime::Component {
     use_lidar_ = p_.points != "depth";
     use_depth_ = p_.points != "lidar";
     out_ = publisher<corn_msgs::msg::ObjectPointsArray>(p_.output_topic, runtime::Qos::reliable());
+    stalks_out_ = publisher<corn_msgs::msg::StalkArray>(p_.stalks_topic, runtime::Qos::reliable());
     subscribe<tf2_msgs::msg::TFMessage>("/tf_static", runtime::Qos::latched(),
                                         [this](std::shared_ptr<const tf2_msgs::msg::TFMessage> m) { on_tf(*m); });
     subscribe<corn_msgs::msg::ObjectPointsArray>(
@@ -192,6 +206,11 @@ class StalkClustering : public runtime::Component {
     }
     count("stalk_instances_in", stalk_objects.size());
 
+    corn_msgs::msg::StalkArray stalks;
+    stalks.header(in.header());
+    stalks.method(p_.method);
+    const std::set<uint32_t> with_points(sp.instance.begin(), sp.instance.end());  // the instances to cluster
+    stalks.instance_ids_in(std::vector<uint32_t>(with_points.begin(), with_points.end()));
     // Per stalk object: the merged object to emit at its place (or nothing).
     std::map<std::size_t, std::vector<corn_msgs::msg::ObjectPoints>> merged;
     if (!sp.points.empty()) {
@@ -201,8 +220,11 @@ class StalkClustering : public runtime::Component {
                                        "': the frame's stalks are dropped");
       } else {
         const Eigen::Vector3d up = T->linear() * Eigen::Vector3d::UnitZ();
+        stalks.up().x(up.x());
+        stalks.up().y(up.y());
+        stalks.up().z(up.z());
         try {
-          merged = cluster(in, stalk_objects, sp, up);
+          merged = cluster(in, stalk_objects, sp, up, stalks);
         } catch (const StalksError& e) {
           fail(std::string("stalks_") + to_string(e.code()), e.what());
         }
@@ -219,6 +241,7 @@ class StalkClustering : public runtime::Component {
       }
     }
     out_.publish(std::move(out));
+    stalks_out_.publish(std::move(stalks));
     count("frames_out");
   }
 
@@ -226,8 +249,9 @@ class StalkClustering : public runtime::Component {
   /// object of their first fragment.
   std::map<std::size_t, std::vector<corn_msgs::msg::ObjectPoints>> cluster(
       const corn_msgs::msg::ObjectPointsArray& in, const std::vector<std::size_t>& stalk_objects, const StalkPoints& sp,
-      const Eigen::Vector3d& up) {
-    const FillDbscanResult r = fill_dbscan(sp.points, sp.instance, up, p_.fill());
+      const Eigen::Vector3d& up, corn_msgs::msg::StalkArray& stalks) {
+    const FillDbscanResult r = p_.method == "dbscan_3d" ? dbscan_3d_stalks(sp.points, sp.instance, up, p_.fill())
+                                                        : fill_dbscan(sp.points, sp.instance, up, p_.fill());
     if (r.num_non_finite > 0) count("non_finite_points", r.num_non_finite);
     std::map<std::size_t, std::vector<corn_msgs::msg::ObjectPoints>> merged;
     std::size_t kept = 0;
@@ -262,6 +286,18 @@ class StalkClustering : public runtime::Component {
       o.lidar_points(common::make_xyz_cloud(in.header(), lidar));
       o.depth_points(common::make_xyz_cloud(in.header(), depth));
       merged[first].push_back(std::move(o));  // two stalks share a place if an instance was split
+      corn_msgs::msg::Stalk st;
+      st.id(id);
+      st.fragment_ids(s.mask_ids);
+      st.centre().x(s.centre_m.x());
+      st.centre().y(s.centre_m.y());
+      st.centre().z(s.centre_m.z());
+      st.diameter_m(s.diameter_m);
+      st.height_min_m(s.height_min_m);
+      st.height_max_m(s.height_max_m);
+      st.num_points(static_cast<uint32_t>(s.num_points()));
+      st.num_segments(static_cast<uint32_t>(s.num_segments));
+      stalks.stalks().push_back(std::move(st));
       count("stalks_out");
       if (s.mask_ids.size() > 1) count("stalk_fragments_merged", s.mask_ids.size() - 1);
     }
@@ -286,6 +322,7 @@ class StalkClustering : public runtime::Component {
   bool use_lidar_ = false, use_depth_ = true;
   projection::TransformTree tree_;
   runtime::Publisher<corn_msgs::msg::ObjectPointsArray> out_;
+  runtime::Publisher<corn_msgs::msg::StalkArray> stalks_out_;
 };
 
 }  // namespace cornfusion::stalks

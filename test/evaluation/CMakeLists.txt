@@ -2,6 +2,7 @@
 
 # ---- metrics (cornfusion_evaluation) ---------------------------------------------------------------
 cornfusion_gtest(test_evaluation_icp SOURCES test_icp.cpp test_ranging_error.cpp DEPS cornfusion_evaluation)
+cornfusion_gtest(test_evaluation_stalks SOURCES test_stalk_scoring.cpp DEPS cornfusion_evaluation)
 # ---- end metrics ---------------------------------------------------------------------------------------
 
 # ---- the Evaluator component (cornfusion_evaluation_components) --------------------------------
@@ -17,5 +18,5 @@ cornfusion_gtest(test_corn_eval SOURCES test_corn_eval.cpp DEPS cornfusion_runti
 add_dependencies(test_corn_eval corn corn-eval cornfusion_evaluation_components cornfusion_sim_components
   cornfusion_segmentation_components cornfusion_leaf_postprocess_components cornfusion_demo_components
   cornfusion_sync_component cornfusion_projection_component cornfusion_stalks_component
-  cornfusion_ranging_component cornfusion_viz_components)
+  cornfusion_ranging_component cornfusion_viz_components cornfusion_fusion_component)
 # ---- end corn eval --------------------------------------------------------------------------------

@@ -55,6 +55,27 @@ TEST_P(CornEval, RunsAFewFramesAndWritesTheReport) {
       }
     }
   }
+  if (scenario == "turntable" || scenario == "field_row") {  // stalk clustering: FILL-DBSCAN and the 3D baseline
+    for (const char* series : {"fill_dbscan", "dbscan_3d"}) {
+      for (const char* key : {"stalks_clustered", "stalks_total", "stalk_groups_clustered", "stalk_plants_clustered"}) {
+        ASSERT_TRUE(summary[key].contains(series)) << key << " " << series;
+        EXPECT_TRUE(summary[key][series].is_number_unsigned()) << key << " " << series;
+      }
+      EXPECT_LE(summary["stalks_clustered"][series].get<int>(), summary["stalks_total"][series].get<int>());
+    }
+    ASSERT_TRUE(summary.contains("stalk_tracks"));
+    EXPECT_TRUE(summary["stalk_tracks"]["id_switches"].is_number_unsigned());
+    EXPECT_EQ(read(out / "stalk_frames.csv")
+                  .rfind("stamp_ns,site,step,series,plant_id,instances,stalks_holding,instances_lost,foreign_instances,"
+                         "stalk_id,outcome\n",
+                         0),
+              0u);
+  }
+  if (scenario == "turntable") {
+    // Stalk frames trail the camera frames (the fusion stages wait for the LiDAR sweep), so after 4 camera frames
+    // none may have been scored yet: the section and the keys are there, the figures come from full runs.
+    EXPECT_NE(read(out / "report.md").find("## Stalk clustering"), std::string::npos);
+  }
   const std::string csv = read(out / "icp_frames.csv");
   EXPECT_EQ(csv.rfind("stamp_ns,site,step,series,truth_id,visible_px,coverage,iou,fragments,complete\n", 0), 0u);
   const std::string md = read(out / "report.md");
@@ -66,7 +87,7 @@ TEST_P(CornEval, RunsAFewFramesAndWritesTheReport) {
   std::filesystem::remove(out.string() + ".log");
 }
 
-INSTANTIATE_TEST_SUITE_P(Shipped, CornEval, ::testing::Values("lab_leaf_curl", "field_row", "lab_ranging_points"));
+INSTANTIATE_TEST_SUITE_P(Shipped, CornEval, ::testing::Values("lab_leaf_curl", "field_row", "lab_ranging_points", "turntable"));
 
 // Every shipped top-level launch file loads and validates against the built components (classes, parameters,
 // includes), so a stage rename or a parameter change cannot leave a launch file behind unnoticed.
@@ -84,7 +105,7 @@ TEST(ShippedLaunchFiles, AllLoad) {
       ++files;
     }
   }
-  EXPECT_GE(files, 9);  // demo, 6 scenarios, 2 evaluations at least
+  EXPECT_GE(files, 11);  // demo, 6 scenarios, 4 evaluations at least
 }
 
 }  // namespace

@@ -3,7 +3,11 @@
 // files hold the expected figures.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <tuple>
+#include <utility>
+#include <vector>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -16,6 +20,8 @@
 
 #include "corn_msgs/msg/GroundTruth.h"
 #include "corn_msgs/msg/InstanceArray.h"
+#include "corn_msgs/msg/StalkArray.h"
+#include "corn_msgs/msg/StalkTracks.h"
 #include "cornfusion/common/image.hpp"
 #include "cornfusion/common/instances.hpp"
 #include "cornfusion/common/time.hpp"
@@ -171,6 +177,138 @@ TEST_F(EvaluatorComponentTest, ScoresPairedFramesAndCountsIncompleteOnes) {
   EXPECT_NE(md.find("| **all** | **33.3 %** | **100.0 %** | 3 |"), std::string::npos) << md;
 }
 
+/// Stalk scoring: per frame k (stamp k ms, site 1 + k % 2) a GroundTruth with plant 1's stalk (truth id 10), plant
+/// 2's stalk (20) and a leaf (11); two StalkArray series with known outcomes (oracle ids truth * 256 + piece):
+///   "fill": frame 0 both plants clustered; frame 1 plant 1 split in two stalks; frame 2 one stalk holding both.
+///   "base": frame 0 plant 1 split, plant 2 clustered; frames 1, 2 no stalk (both missed).
+/// StalkTracks: plant 1 always track 1; plant 2 track 2, then 3 (one id switch).
+class StalkSource : public Component {
+ public:
+  explicit StalkSource(const ComponentContext& ctx) : Component(ctx) {
+    gt_ = publisher<corn_msgs::msg::GroundTruth>("/ground_truth/frame", Qos::reliable());
+    fill_ = publisher<corn_msgs::msg::StalkArray>("/fill", Qos::reliable());
+    base_ = publisher<corn_msgs::msg::StalkArray>("/base", Qos::reliable());
+    tracks_ = publisher<corn_msgs::msg::StalkTracks>("/tracks", Qos::reliable());
+  }
+  static constexpr uint32_t kP1a = 10 * 256, kP1b = 10 * 256 + 1, kP2 = 20 * 256;
+  void publish_frame(int k) {
+    std_msgs::msg::Header h;
+    h.stamp(cornfusion::common::from_nanoseconds(int64_t{k} * 1'000'000));
+    corn_msgs::msg::GroundTruth gt;
+    gt.header(h);
+    gt.site(static_cast<uint32_t>(1 + k % 2));
+    for (const auto& [truth_id, cls, plant] : {std::tuple<uint32_t, uint8_t, uint32_t>{10, 2, 1}, {20, 2, 2}, {11, 1, 1}}) {
+      corn_msgs::msg::GroundTruthObject o;
+      o.instance_id(truth_id);
+      o.object_class(cls);
+      o.plant_id(plant);
+      gt.objects().push_back(o);
+    }
+    gt_.publish(std::move(gt));
+    const std::vector<std::vector<uint32_t>> fill = k == 0   ? std::vector<std::vector<uint32_t>>{{kP1a, kP1b}, {kP2}}
+                                                    : k == 1 ? std::vector<std::vector<uint32_t>>{{kP1a}, {kP1b}, {kP2}}
+                                                             : std::vector<std::vector<uint32_t>>{{kP1a, kP1b, kP2}};
+    const std::vector<std::vector<uint32_t>> base =
+        k == 0 ? std::vector<std::vector<uint32_t>>{{kP1a}, {kP1b}, {kP2}} : std::vector<std::vector<uint32_t>>{};
+    fill_.publish(array(h, fill));
+    base_.publish(array(h, base));
+    corn_msgs::msg::StalkTracks t;
+    t.header(h);
+    for (const auto& [track, fragments] : {std::pair<uint32_t, std::vector<uint32_t>>{1, {kP1a, kP1b}},
+                                           {k == 0 ? 2u : 3u, {kP2}}}) {
+      corn_msgs::msg::StalkTrack tr;
+      tr.track_id(track);
+      tr.stalk_id(fragments.front());
+      tr.fragment_ids(fragments);
+      t.tracks().push_back(tr);
+    }
+    corn_msgs::msg::StalkTrack old;  // a track not seen in this frame: not scored
+    old.track_id(9);
+    old.frames_since_seen(4);
+    t.tracks().push_back(old);
+    tracks_.publish(std::move(t));
+  }
+
+ private:
+  static corn_msgs::msg::StalkArray array(const std_msgs::msg::Header& h, const std::vector<std::vector<uint32_t>>& stalks) {
+    corn_msgs::msg::StalkArray a;
+    a.header(h);
+    a.instance_ids_in({kP1a, kP1b, kP2});
+    for (const auto& f : stalks) {
+      corn_msgs::msg::Stalk s;
+      s.id(f.front());
+      s.fragment_ids(f);
+      a.stalks().push_back(s);
+    }
+    return a;
+  }
+  cornfusion::runtime::Publisher<corn_msgs::msg::GroundTruth> gt_;
+  cornfusion::runtime::Publisher<corn_msgs::msg::StalkArray> fill_, base_;
+  cornfusion::runtime::Publisher<corn_msgs::msg::StalkTracks> tracks_;
+};
+
+TEST_F(EvaluatorComponentTest, ScoresStalkClusteringAndTrackIds) {
+  {
+    ContainerOptions o;
+    o.dds.enabled = false;
+    o.diagnostics_period_s = 0.0;
+    Container c(o);
+    ComponentOptions eo;
+    eo.name = "evaluator";
+    eo.parameters = ParamValues{{"scenario", std::string("unit")},
+                                {"out_dir", out_.string()},
+                                {"stalk_topics", std::vector<std::string>{"/fill", "/base"}},
+                                {"stalk_labels", std::vector<std::string>{"fill", "base"}},
+                                {"stalk_track_topic", std::string("/tracks")},
+                                {"group_by", std::string("site")}};
+    auto& evaluator = c.add(kClass, eo);
+    ComponentOptions so;
+    so.name = "source";
+    auto& source = static_cast<StalkSource&>(
+        c.add_factory([](const ComponentContext& ctx) { return std::make_unique<StalkSource>(ctx); }, so));
+    c.start();
+    for (int k = 0; k < 3; ++k) source.publish_frame(k);
+    auto counter = [&](const char* name) {
+      const auto m = evaluator.counters();
+      return m.count(name) != 0 ? m.at(name) : uint64_t{0};
+    };
+    ASSERT_TRUE(Container::wait_for([&] { return counter("stalk_frames_scored") == 6 && counter("track_frames_scored") == 3; },
+                                    std::chrono::seconds(20)));
+    c.shutdown(true);
+  }
+  const auto summary = nlohmann::json::parse(read(out_ / "summary.json"));
+  EXPECT_EQ(summary["stalks_total"]["fill"], 6);
+  EXPECT_EQ(summary["stalks_clustered"]["fill"], 3);  // frame 0: both; frame 1: plant 2
+  EXPECT_EQ(summary["stalks_clustered"]["base"], 1);  // frame 0: plant 2
+  EXPECT_EQ(summary["stalk_outcomes"]["fill"]["split"], 1);
+  EXPECT_EQ(summary["stalk_outcomes"]["fill"]["merged"], 2);
+  EXPECT_EQ(summary["stalk_outcomes"]["base"]["missed"], 4);
+  EXPECT_EQ(summary["stalk_outcomes"]["base"]["split"], 1);
+  // (site, plant): fill (1, 1) 1/2, (1, 2) 1/2, (2, 1) 0/1, (2, 2) 1/1.
+  EXPECT_EQ(summary["stalk_groups_total"]["fill"], 4);
+  EXPECT_EQ(summary["stalk_groups_clustered"]["fill"], 1);
+  EXPECT_EQ(summary["stalk_groups_clustered_every_frame"]["fill"], 1);
+  EXPECT_EQ(summary["stalk_plants_clustered"]["fill"], 2);
+  EXPECT_EQ(summary["stalk_plants_clustered"]["base"], 1);
+  EXPECT_EQ(summary["stalk_plants_total"]["base"], 2);
+  EXPECT_EQ(summary["stalk_tracks"]["plants"], 2);
+  EXPECT_EQ(summary["stalk_tracks"]["plants_with_one_id"], 1);
+  EXPECT_EQ(summary["stalk_tracks"]["id_switches"], 1);
+  EXPECT_EQ(summary["stalk_tracks"]["frames"], 3);
+  EXPECT_EQ(summary["paper"]["stalks_turntable_clustered"], 69);
+  const std::string csv = read(out_ / "stalk_frames.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 12);  // 3 frames x 2 series x 2 plants
+  EXPECT_NE(csv.find("1000000,2,0,fill,1,2,2,0,0,0,split"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("2000000,1,0,fill,2,1,1,0,2,2560,merged"), std::string::npos) << csv;
+  const std::string tracks = read(out_ / "stalk_tracks.csv");
+  EXPECT_NE(tracks.find("1000000,2,0,2,3"), std::string::npos) << tracks;
+  const std::string md = read(out_ / "report.md");
+  EXPECT_NE(md.find("| site | fill (/fill) | base (/base) | plant-frames |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 2 | 1/2 (50.0 %) | 0/2 (0.0 %) | 2 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| **all** | **3/6 (50.0 %)** | **1/6 (16.7 %)** | 6 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("1 id switches"), std::string::npos) << md;
+}
+
 TEST_F(EvaluatorComponentTest, RefusesLabelsThatDoNotMatchTheTopics) {
   ContainerOptions o;
   o.dds.enabled = false;
@@ -180,6 +318,10 @@ TEST_F(EvaluatorComponentTest, RefusesLabelsThatDoNotMatchTheTopics) {
   eo.parameters = ParamValues{{"out_dir", out_.string()},
                               {"instance_topics", std::vector<std::string>{"/a", "/b"}},
                               {"instance_labels", std::vector<std::string>{"a"}}};
+  EXPECT_THROW(c.add(kClass, eo), std::exception);
+  eo.parameters = ParamValues{{"out_dir", out_.string()},
+                              {"stalk_topics", std::vector<std::string>{"/a", "/b"}},
+                              {"stalk_labels", std::vector<std::string>{"a"}}};
   EXPECT_THROW(c.add(kClass, eo), std::exception);
 }
 

@@ -27,4 +27,8 @@ target_compile_definitions(test_stalks_tool PRIVATE CORN_STALKS_EXE="$<TARGET_FI
 cornfusion_gtest(test_stalks_component SOURCES test_stalks_component.cpp
   DEPS cornfusion_runtime cornfusion_common cornfusion_msgs LABELS stalks TIMEOUT 60)
 add_dependencies(test_stalks_component cornfusion_stalks_component)
+# StalkTracking (same library): constructed StalkArray + MotionEstimate frames of a known drive.
+cornfusion_gtest(test_stalk_tracking_component SOURCES test_stalk_tracking_component.cpp
+  DEPS cornfusion_runtime cornfusion_common cornfusion_msgs Eigen3::Eigen LABELS stalks TIMEOUT 60)
+add_dependencies(test_stalk_tracking_component cornfusion_stalks_component)
 # ---- end stalks component ----

@@ -107,6 +107,44 @@ TEST(FillDbscan, SegmentsFromSeparateMasksMerge) {
   EXPECT_EQ(r.stalks[0].num_segments, 2u);
 }
 
+// The baseline (dbscan_3d_stalks): plain 3D DBSCAN of all the frame's stalk points. The two masks of the occluded
+// stalk above stay two stalks, each with its mask, its own points and their centroid; a NaN point is counted.
+TEST(Dbscan3dStalks, TheBaselineKeepsTheOccludedStalkInPieces) {
+  std::mt19937 rng(22);
+  sy::StalkSpec lower, upper;
+  lower.base_m = upper.base_m = Vector2d(1.2, -0.3);
+  lower.tilt_rad = upper.tilt_rad = 5.0 * kDeg;
+  lower.z_max_m = 0.2;
+  upper.z_min_m = 0.27;
+  Frame f;
+  add_stalk(f, lower, 0, 7, rng, 1200);
+  add_stalk(f, upper, 0, 3, rng, 1400);
+  f.points.emplace_back(std::nan(""), 0.0, 0.0);
+  f.mask_ids.push_back(7);
+  const st::FillDbscanResult r = st::dbscan_3d_stalks(f.points, f.mask_ids, Vector3d::UnitZ(), {});
+  EXPECT_EQ(r.num_non_finite, 1u);
+  ASSERT_EQ(r.stalks.size(), 2u);
+  EXPECT_EQ(r.num_segments, 2u);
+  for (std::size_t k = 0; k < 2; ++k) {
+    const st::Stalk& s = r.stalks[k];
+    ASSERT_EQ(s.mask_ids.size(), 1u);
+    EXPECT_EQ(s.num_segments, 1u);
+    Vector3d mean = Vector3d::Zero();
+    for (std::size_t i : s.point_indices) {
+      EXPECT_EQ(f.mask_ids[i], s.mask_ids[0]);  // no point of the other piece
+      EXPECT_EQ(r.stalk_of_point[i], static_cast<int>(k));
+      mean += f.points[i];
+    }
+    mean /= static_cast<double>(s.num_points());
+    EXPECT_LT((s.centre_m - mean).norm(), 1e-12);
+    EXPECT_GE(s.num_points(), (s.mask_ids[0] == 7 ? 1200u : 1400u) * 98 / 100);
+  }
+  EXPECT_NE(r.stalks[0].mask_ids, r.stalks[1].mask_ids);
+  // The same points through FILL-DBSCAN: one stalk (SegmentsFromSeparateMasksMerge).
+  EXPECT_EQ(st::fill_dbscan(f.points, f.mask_ids, Vector3d::UnitZ(), {}).stalks.size(), 1u);
+  EXPECT_THROW(st::dbscan_3d_stalks(f.points, {1, 2}, Vector3d::UnitZ(), {}), st::StalksError);
+}
+
 class NeighbouringPlants : public ::testing::TestWithParam<double> {};
 
 TEST_P(NeighbouringPlants, StayTwoStalks) {

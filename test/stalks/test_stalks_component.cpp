@@ -4,6 +4,7 @@
 // instances, a leaf gap between them) come out as one stalk; two plants 30 cm apart along the row stay two
 // (and merge if the up vector ignored the pitch: it comes from the extrinsics); leaves pass through
 // unchanged; missing extrinsics, non-finite points and malformed clouds are counted and the stage goes on.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -16,6 +17,7 @@
 #include <gtest/gtest.h>
 
 #include "corn_msgs/msg/ObjectPointsArray.h"
+#include "corn_msgs/msg/StalkArray.h"
 #include "cornfusion/common/point_cloud2.hpp"
 #include "cornfusion/common/time.hpp"
 #include "cornfusion/runtime/container.hpp"
@@ -130,6 +132,7 @@ class Source : public cornfusion::runtime::Component {
 struct Recorded {
   std::mutex mutex;
   std::vector<std::shared_ptr<const corn_msgs::msg::ObjectPointsArray>> out;
+  std::vector<std::shared_ptr<const corn_msgs::msg::StalkArray>> arrays;  ///< /stalks/clusters
   std::size_t size() {
     std::lock_guard<std::mutex> lock(mutex);
     return out.size();
@@ -150,6 +153,10 @@ class Sink : public cornfusion::runtime::Component {
                                                    std::lock_guard<std::mutex> lock(rec_->mutex);
                                                    rec_->out.push_back(std::move(m));
                                                  });
+    subscribe<corn_msgs::msg::StalkArray>("/stalks/clusters", q, [this](std::shared_ptr<const corn_msgs::msg::StalkArray> m) {
+      std::lock_guard<std::mutex> lock(rec_->mutex);
+      rec_->arrays.push_back(std::move(m));
+    });
   }
 
  private:
@@ -376,6 +383,67 @@ TEST_F(StalkClusteringTest, PointsLidarClustersTheLidarPointsAndCarriesTheDepth)
   EXPECT_EQ(size_of(out->objects()[0].depth_points()), depth.size());
 }
 
+// /stalks/clusters: per frame the stalks with their fragments, centre and extent, the up vector used and the
+// instances that had points. The same leaning stalk as above: FILL-DBSCAN makes one stalk of the two parts; plain
+// DBSCAN in 3D (method dbscan_3d, the baseline) leaves them apart (15 cm gap > eps 3 cm).
+TEST_F(StalkClusteringTest, StalkArrayListsFragmentsAndTheBaselineKeepsThePiecesApart) {
+  const Eigen::Vector3d foot(1.2, 0.35, 0.0), axis = lean_axis(10.0 * kPi / 180.0, kPi / 4.0);
+  const auto lower = to_optical(stalk(foot, axis, 0.0, 0.5));
+  const auto upper = to_optical(stalk(foot, axis, 0.65, 1.2));
+  for (const std::string method : {"fill_dbscan", "dbscan_3d"}) {
+    SCOPED_TRACE(method);
+    ParamValues p = test_params();
+    p.emplace_back("method", method);
+    start(true, kPitchRad, p);
+    ASSERT_NE(send({object(5, kStalk, lower, {}, t_ + 100'000'000), object(3, kStalk, upper, {}, t_ + 100'000'000),
+                    object(8, kStalk, {}, {}, t_ + 100'000'000)}),
+              nullptr);
+    ASSERT_TRUE(Container::wait_for(
+        [&] {
+          std::lock_guard<std::mutex> lock(rec_->mutex);
+          return !rec_->arrays.empty();
+        },
+        std::chrono::seconds(10)));
+    const auto a = rec_->arrays.front();
+    EXPECT_EQ(a->method(), method);
+    EXPECT_EQ(cc::to_nanoseconds(a->header().stamp()), t_);
+    EXPECT_EQ(a->header().frame_id(), kOptical);
+    EXPECT_EQ(a->instance_ids_in(), (std::vector<uint32_t>{3, 5}));  // 8 had no point
+    const Eigen::Vector3d up_expected = R_base_optical(kPitchRad).transpose() * Eigen::Vector3d::UnitZ();
+    EXPECT_NEAR(a->up().x(), up_expected.x(), 1e-9);
+    EXPECT_NEAR(a->up().y(), up_expected.y(), 1e-9);
+    EXPECT_NEAR(a->up().z(), up_expected.z(), 1e-9);
+    if (method == "fill_dbscan") {
+      ASSERT_EQ(a->stalks().size(), 1u);
+      const auto& s = a->stalks()[0];
+      EXPECT_EQ(s.id(), 3u);
+      EXPECT_EQ(s.fragment_ids(), (std::vector<uint32_t>{3, 5}));
+      EXPECT_EQ(s.num_points(), lower.size() + upper.size());
+      EXPECT_EQ(s.num_segments(), 2u);
+      // The centroid of the points lies on the axis (to the ring radius' half-ring bias: full rings here, so 0)
+      // at the mean height; the extent spans the two parts along up (axis length x cos 10 deg).
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (const auto* part : {&lower, &upper}) {
+        for (const auto& q : *part) mean += q.cast<double>();
+      }
+      mean /= static_cast<double>(lower.size() + upper.size());
+      EXPECT_NEAR(s.centre().x(), mean.x(), 1e-5);
+      EXPECT_NEAR(s.centre().y(), mean.y(), 1e-5);
+      EXPECT_NEAR(s.centre().z(), mean.z(), 1e-5);
+      EXPECT_NEAR(s.height_max_m() - s.height_min_m(), 1.19 * std::cos(10.0 * kPi / 180.0), 0.021);
+      EXPECT_NEAR(s.diameter_m(), 0.02, 0.006);  // 2 r, plus up to slab x tan(lean) = 3.5 mm
+    } else {
+      ASSERT_EQ(a->stalks().size(), 2u);
+      std::vector<std::vector<uint32_t>> fragments{a->stalks()[0].fragment_ids(), a->stalks()[1].fragment_ids()};
+      std::sort(fragments.begin(), fragments.end());
+      EXPECT_EQ(fragments, (std::vector<std::vector<uint32_t>>{{3}, {5}}));
+      EXPECT_EQ(a->stalks()[0].num_segments(), 1u);
+    }
+    c_->shutdown(true);
+    c_.reset();
+  }
+}
+
 TEST_F(StalkClusteringTest, RejectsBadParameters) {
   ASSERT_NE(cornfusion::runtime::ComponentRegistry::instance().find(kClass), nullptr);
   ContainerOptions o;
@@ -383,6 +451,7 @@ TEST_F(StalkClusteringTest, RejectsBadParameters) {
   o.diagnostics_period_s = 0.0;
   Container c(o);
   for (const auto& [name, value] : ParamValues{{"points", std::string("sideways")},
+                                               {"method", std::string("kmeans")},
                                                {"up_source", std::string("imu")},
                                                {"plane_eps_m", 0.0},
                                                {"segment_min_points", int64_t{0}},

@@ -108,6 +108,18 @@ TEST(StalkTracker, GreedyNearestPairsFirst) {
   EXPECT_EQ(u.num_new_tracks, 0u);
 }
 
+TEST(StalkTracker, AnEstablishedTrackWinsOverANearerDuplicate) {
+  // Track 1 seen 5 times at x 1.00; a stray observation at 1.09 (outside its gate) starts track 2. The stalk seen
+  // at 1.05 is 0.04 from track 2 and 0.05 from track 1: the more observed track 1 takes it (by distance alone the
+  // duplicate would, and the plant's id would flip between the two).
+  st::StalkTracker tracker({});
+  for (int k = 0; k < 5; ++k) tracker.update({obs(1.0, 0.0)});
+  EXPECT_EQ(tracker.update({obs(1.0, 0.0), obs(1.09, 0.0)}).id_of_observation[1], 2u);
+  const st::TrackerUpdate u = tracker.update({obs(1.05, 0.0)});
+  EXPECT_EQ(u.id_of_observation[0], 1u);
+  EXPECT_EQ(u.num_new_tracks, 0u);
+}
+
 TEST(StalkTracker, DistanceTieGoesToTheFirstObservation) {
   // Exactly 1/16 m on either side of the track: the smaller observation index wins, the other starts
   // a track.

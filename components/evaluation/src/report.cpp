@@ -1,5 +1,6 @@
 #include "cornfusion/evaluation/report.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -22,6 +23,93 @@ std::string pct(double v) {
   return buf;
 }
 
+std::string ratio(std::size_t k, std::size_t n) {
+  if (n == 0) return "–";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%zu/%zu (%.1f %%)", k, n, 100.0 * static_cast<double>(k) / static_cast<double>(n));
+  return buf;
+}
+
+void stalk_markdown(const EvaluationResult& r, std::ostringstream& o) {
+  const std::string g = r.group_name.empty() ? "group" : r.group_name;
+  o << "\n## Stalk clustering (one output stalk holds all of a plant's stalk instances and no other plant's; "
+       "docs/algorithms/evaluation.md)\n\n";
+  o << "Per " << g << ": plant-frames clustered.\n\n| " << g;
+  for (const StalkSeries& s : r.stalks) o << " | " << s.label << " (" << s.topic << ")";
+  o << " | plant-frames |\n|---";
+  for (std::size_t k = 0; k < r.stalks.size(); ++k) o << "|---:";
+  o << "|---:|\n";
+  std::set<int> groups;
+  for (const StalkSeries& s : r.stalks) {
+    for (const auto& [grp, c] : s.tally.groups()) groups.insert(grp);
+  }
+  for (int grp : groups) {
+    o << "| " << grp;
+    std::size_t n = 0;
+    for (const StalkSeries& s : r.stalks) {
+      const auto it = s.tally.groups().find(grp);
+      o << " | " << (it == s.tally.groups().end() ? std::string("–") : ratio(it->second.clustered, it->second.frames));
+      if (it != s.tally.groups().end()) n = std::max(n, it->second.frames);
+    }
+    o << " | " << n << " |\n";
+  }
+  o << "| **all**";
+  std::size_t n_all = 0;
+  for (const StalkSeries& s : r.stalks) {
+    o << " | **" << ratio(s.tally.all().clustered, s.tally.all().frames) << "**";
+    n_all = std::max(n_all, s.tally.all().frames);
+  }
+  o << " | " << n_all << " |\n\n";
+  o << "| figure";
+  for (const StalkSeries& s : r.stalks) o << " | " << s.label;
+  o << " |\n|---";
+  for (std::size_t k = 0; k < r.stalks.size(); ++k) o << "|---:";
+  o << "|\n| " << g << "-plants clustered in most of their frames";
+  for (const StalkSeries& s : r.stalks) o << " | " << ratio(s.tally.group_plants_clustered_majority(), s.tally.group_plants().size());
+  o << " |\n| " << g << "-plants clustered in every frame";
+  for (const StalkSeries& s : r.stalks) o << " | " << ratio(s.tally.group_plants_clustered_every_frame(), s.tally.group_plants().size());
+  o << " |\n| plants clustered in at least one frame";
+  for (const StalkSeries& s : r.stalks) o << " | " << ratio(s.tally.plants_clustered_once(), s.tally.plants().size());
+  for (std::size_t k = 1; k < kStalkOutcomes; ++k) {
+    o << " |\n| plant-frames " << to_string(static_cast<StalkOutcome>(k));
+    for (const StalkSeries& s : r.stalks) o << " | " << s.tally.outcome(static_cast<StalkOutcome>(k));
+  }
+  o << " |\n| stalk frames scored";
+  for (const StalkSeries& s : r.stalks) o << " | " << s.frames;
+  o << " |\n| output stalks without a truth stalk instance";
+  for (const StalkSeries& s : r.stalks) o << " | " << s.stalks_without_plant_stalk;
+  o << " |\n\n";
+  const StalkSeries& first = r.stalks.front();
+  if (first.tally.plants().size() > 1) {
+    o << "Per plant (" << first.label << "): frames clustered";
+    if (!r.track_topic.empty()) o << ", track ids";
+    o << ".\n\n| plant | clustered | track ids |\n|---:|---:|---|\n";
+    for (const auto& [plant, c] : first.tally.plants()) {
+      o << "| " << plant << " | " << ratio(c.clustered, c.frames) << " | ";
+      const auto ids = r.tracks.ids_of_plant().find(plant);
+      if (ids != r.tracks.ids_of_plant().end()) {
+        bool comma = false;
+        for (uint32_t id : ids->second) {
+          o << (comma ? ", " : "") << id;
+          comma = true;
+        }
+      } else {
+        o << "–";
+      }
+      o << " |\n";
+    }
+    o << "\n";
+  }
+  if (!r.track_topic.empty()) {
+    o << "Track ids (" << r.track_topic << ", " << r.tracks.frames() << " frames): " << r.tracks.plants()
+      << " plants tracked, " << r.tracks.plants_with_one_id() << " with one id throughout, " << r.tracks.id_switches()
+      << " id switches, " << r.tracks.tracks_over_plants() << " track ids given to more than one plant.\n\n";
+  }
+  o << "Paper: turntable " << PaperFigures::kStalksTurntableClustered << "/" << PaperFigures::kStalksTurntableTotal
+    << " positions (95.8 %); field " << PaperFigures::kStalksFieldClustered << "/" << PaperFigures::kStalksFieldTotal
+    << " plants.\n";
+}
+
 }  // namespace
 
 std::string summary_json(const EvaluationResult& r) {
@@ -42,13 +130,39 @@ std::string summary_json(const EvaluationResult& r) {
     j["hull_err_max_cm"][s.label] = {{"below_30cm", hull(t.below())}, {"beyond_30cm", hull(t.beyond())}, {"all", hull(t.all())}};
     j["range_objects"][s.label] = t.all().n;
   }
+  for (const StalkSeries& s : r.stalks) {
+    const StalkTally& t = s.tally;
+    j["stalks_clustered"][s.label] = t.all().clustered;
+    j["stalks_total"][s.label] = t.all().frames;
+    nlohmann::json outcomes;
+    for (std::size_t o = 0; o < kStalkOutcomes; ++o) {
+      outcomes[to_string(static_cast<StalkOutcome>(o))] = t.outcome(static_cast<StalkOutcome>(o));
+    }
+    j["stalk_outcomes"][s.label] = outcomes;
+    j["stalk_groups_clustered"][s.label] = t.group_plants_clustered_majority();
+    j["stalk_groups_clustered_every_frame"][s.label] = t.group_plants_clustered_every_frame();
+    j["stalk_groups_total"][s.label] = t.group_plants().size();
+    j["stalk_plants_clustered"][s.label] = t.plants_clustered_once();
+    j["stalk_plants_total"][s.label] = t.plants().size();
+  }
+  if (!r.track_topic.empty()) {
+    j["stalk_tracks"] = {{"frames", r.tracks.frames()},
+                         {"plants", r.tracks.plants()},
+                         {"plants_with_one_id", r.tracks.plants_with_one_id()},
+                         {"id_switches", r.tracks.id_switches()},
+                         {"tracks_over_plants", r.tracks.tracks_over_plants()}};
+  }
   j["paper"] = {{"range_err_lab_beyond_30cm_cm", {{"fused", PaperFigures::kRangeErrLabFusedCm},
                                                   {"lidar", PaperFigures::kRangeErrLabLidarCm},
                                                   {"depth", PaperFigures::kRangeErrLabDepthCm}}},
                 {"icp_lab_pct", PaperFigures::kIcpLabPct},
                 {"icp_lab_max_pct", PaperFigures::kIcpLabMaxPct},
                 {"icp_field_raw_pct", PaperFigures::kIcpFieldRawPct},
-                {"icp_field_post_pct", PaperFigures::kIcpFieldPostPct}};
+                {"icp_field_post_pct", PaperFigures::kIcpFieldPostPct},
+                {"stalks_turntable_clustered", PaperFigures::kStalksTurntableClustered},
+                {"stalks_turntable_total", PaperFigures::kStalksTurntableTotal},
+                {"stalks_field_clustered", PaperFigures::kStalksFieldClustered},
+                {"stalks_field_total", PaperFigures::kStalksFieldTotal}};
   return j.dump(2) + "\n";
 }
 
@@ -140,6 +254,7 @@ std::string report_markdown(const EvaluationResult& r) {
       << " cm, LiDAR-only " << PaperFigures::kRangeErrLabLidarCm << " cm, depth-only " << PaperFigures::kRangeErrLabDepthCm
       << " cm.\n";
   }
+  if (!r.stalks.empty()) stalk_markdown(r, o);
   return o.str();
 }
 

@@ -66,6 +66,44 @@ double diameter_of(const std::vector<Eigen::Vector2d>& plane, const std::vector<
   return median_of(std::move(extents));
 }
 
+/// Appends the stalk of the given member points (and the masks they came from) to `result`, with its centre,
+/// extent and diameter (fill_dbscan.hpp), and marks its points in stalk_of_point.
+void add_stalk(const std::vector<Eigen::Vector3d>& points_m, std::vector<std::size_t> indices,
+               std::vector<std::uint32_t> masks, std::size_t num_segments, const FillDbscanParams& params,
+               FillDbscanResult& result) {
+  const GroundBasis& basis = result.basis;
+  Stalk stalk;
+  stalk.num_segments = num_segments;
+  stalk.point_indices = std::move(indices);
+  stalk.mask_ids = std::move(masks);
+  std::sort(stalk.point_indices.begin(), stalk.point_indices.end());
+  std::sort(stalk.mask_ids.begin(), stalk.mask_ids.end());
+  stalk.mask_ids.erase(std::unique(stalk.mask_ids.begin(), stalk.mask_ids.end()), stalk.mask_ids.end());
+
+  std::vector<Eigen::Vector2d> uv;
+  std::vector<double> h;
+  uv.reserve(stalk.point_indices.size());
+  h.reserve(stalk.point_indices.size());
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  for (std::size_t i : stalk.point_indices) {
+    uv.emplace_back(points_m[i].dot(basis.e1), points_m[i].dot(basis.e2));
+    h.push_back(points_m[i].dot(basis.up));
+    sum += uv.back();
+  }
+  stalk.centre_plane_m = sum / static_cast<double>(uv.size());
+  double h_sum = 0.0;
+  for (double v : h) h_sum += v;
+  const double h_mean = h_sum / static_cast<double>(h.size());
+  stalk.centre_m = stalk.centre_plane_m.x() * basis.e1 + stalk.centre_plane_m.y() * basis.e2 + h_mean * basis.up;
+  stalk.height_min_m = *std::min_element(h.begin(), h.end());
+  stalk.height_max_m = *std::max_element(h.begin(), h.end());
+  stalk.diameter_m = diameter_of(uv, h, params);
+
+  const int id = static_cast<int>(result.stalks.size());
+  for (std::size_t i : stalk.point_indices) result.stalk_of_point[i] = id;
+  result.stalks.push_back(std::move(stalk));
+}
+
 }  // namespace
 
 void validate(const FillDbscanParams& params) {
@@ -173,38 +211,52 @@ FillDbscanResult fill_dbscan(const std::vector<Eigen::Vector3d>& points_m, const
 
   for (const auto& members : segments_of_cluster) {
     if (members.empty()) continue;
-    Stalk stalk;
-    stalk.num_segments = members.size();
+    std::vector<std::size_t> indices;
+    std::vector<std::uint32_t> masks_of_stalk;
     for (std::size_t s : members) {
-      stalk.point_indices.insert(stalk.point_indices.end(), segments[s].indices.begin(), segments[s].indices.end());
-      stalk.mask_ids.push_back(segments[s].mask);
+      indices.insert(indices.end(), segments[s].indices.begin(), segments[s].indices.end());
+      masks_of_stalk.push_back(segments[s].mask);
     }
-    std::sort(stalk.point_indices.begin(), stalk.point_indices.end());
-    std::sort(stalk.mask_ids.begin(), stalk.mask_ids.end());
-    stalk.mask_ids.erase(std::unique(stalk.mask_ids.begin(), stalk.mask_ids.end()), stalk.mask_ids.end());
+    add_stalk(points_m, std::move(indices), std::move(masks_of_stalk), members.size(), params, result);
+  }
+  return result;
+}
 
-    std::vector<Eigen::Vector2d> uv;
-    std::vector<double> h;
-    uv.reserve(stalk.point_indices.size());
-    h.reserve(stalk.point_indices.size());
-    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
-    for (std::size_t i : stalk.point_indices) {
-      uv.emplace_back(points_m[i].dot(basis.e1), points_m[i].dot(basis.e2));
-      h.push_back(points_m[i].dot(basis.up));
-      sum += uv.back();
+FillDbscanResult dbscan_3d_stalks(const std::vector<Eigen::Vector3d>& points_m,
+                                  const std::vector<std::uint32_t>& mask_ids, const Eigen::Vector3d& up,
+                                  const FillDbscanParams& params) {
+  validate(params);
+  if (!mask_ids.empty() && mask_ids.size() != points_m.size()) {
+    throw StalksError(StalksErrorCode::kSizeMismatch, "dbscan_3d_stalks: " + std::to_string(mask_ids.size()) +
+                                                          " mask ids for " + std::to_string(points_m.size()) + " points");
+  }
+  FillDbscanResult result;
+  result.basis = ground_basis(up);
+  result.stalk_of_point.assign(points_m.size(), FillDbscanResult::kNone);
+  std::vector<std::size_t> finite;
+  std::vector<Eigen::Vector3d> pts;
+  for (std::size_t i = 0; i < points_m.size(); ++i) {
+    if (!points_m[i].allFinite()) {
+      ++result.num_non_finite;
+      continue;
     }
-    stalk.centre_plane_m = sum / static_cast<double>(uv.size());
-    double h_sum = 0.0;
-    for (double v : h) h_sum += v;
-    const double h_mean = h_sum / static_cast<double>(h.size());
-    stalk.centre_m = stalk.centre_plane_m.x() * basis.e1 + stalk.centre_plane_m.y() * basis.e2 + h_mean * basis.up;
-    stalk.height_min_m = *std::min_element(h.begin(), h.end());
-    stalk.height_max_m = *std::max_element(h.begin(), h.end());
-    stalk.diameter_m = diameter_of(uv, h, params);
-
-    const int id = static_cast<int>(result.stalks.size());
-    for (std::size_t i : stalk.point_indices) result.stalk_of_point[i] = id;
-    result.stalks.push_back(std::move(stalk));
+    finite.push_back(i);
+    pts.push_back(points_m[i]);
+  }
+  const DbscanResult db = dbscan(pts, params.segment());
+  std::vector<std::vector<std::size_t>> members(static_cast<std::size_t>(db.num_clusters));
+  for (std::size_t k = 0; k < pts.size(); ++k) {
+    if (db.labels[k] == DbscanResult::kNoise) {
+      ++result.num_segment_noise;
+    } else {
+      members[static_cast<std::size_t>(db.labels[k])].push_back(finite[k]);
+    }
+  }
+  result.num_segments = members.size();
+  for (auto& indices : members) {
+    std::vector<std::uint32_t> masks;
+    for (std::size_t i : indices) masks.push_back(mask_ids.empty() ? 0u : mask_ids[i]);
+    add_stalk(points_m, std::move(indices), std::move(masks), 1, params, result);
   }
   return result;
 }

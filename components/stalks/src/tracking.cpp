@@ -35,13 +35,13 @@ double StalkTracker::horizontal_distance_m(const Eigen::Vector3d& a, const Eigen
 TrackerUpdate StalkTracker::update(const std::vector<StalkObservation>& observations) {
   TrackerUpdate out;
   out.id_of_observation.assign(observations.size(), 0);
-  // Candidate pairs within the gate.
-  std::vector<std::tuple<double, std::uint64_t, std::size_t, std::size_t>> pairs;  // distance, id, obs, track
+  // Candidate pairs within the gate: the more observed track first, then by distance (tracking.hpp).
+  std::vector<std::tuple<int, double, std::uint64_t, std::size_t, std::size_t>> pairs;  // -obs, distance, id, obs, track
   for (std::size_t o = 0; o < observations.size(); ++o) {
     if (!observations[o].centre_m.allFinite()) continue;
     for (std::size_t t = 0; t < tracks_.size(); ++t) {
       const double d = horizontal_distance_m(tracks_[t].position_m, observations[o].centre_m);
-      if (d <= p_.gate_m) pairs.emplace_back(d, tracks_[t].id, o, t);
+      if (d <= p_.gate_m) pairs.emplace_back(-tracks_[t].observations, d, tracks_[t].id, o, t);
     }
   }
   std::sort(pairs.begin(), pairs.end());
@@ -58,7 +58,7 @@ TrackerUpdate StalkTracker::update(const std::vector<StalkObservation>& observat
     tr.last_frame = frame_;
     tr.confirmed = tr.observations >= p_.min_observations;
   };
-  for (const auto& [d, id, o, t] : pairs) {
+  for (const auto& [rank, d, id, o, t] : pairs) {
     if (track_used[t] || obs_used[o]) continue;
     track_used[t] = obs_used[o] = true;
     refine(tracks_[t], observations[o]);

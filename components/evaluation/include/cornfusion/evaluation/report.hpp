@@ -8,6 +8,7 @@
 
 #include "cornfusion/evaluation/icp.hpp"
 #include "cornfusion/evaluation/ranging_error.hpp"
+#include "cornfusion/evaluation/stalk_scoring.hpp"
 
 namespace cornfusion::evaluation {
 
@@ -20,6 +21,20 @@ struct PaperFigures {
   static constexpr double kRangeErrLabFusedCm = 0.51; ///< lab, beyond 30 cm: fused / LiDAR-only / depth-only
   static constexpr double kRangeErrLabLidarCm = 3.5;
   static constexpr double kRangeErrLabDepthCm = 4.1;
+  static constexpr int kStalksTurntableClustered = 69;  ///< turntable: 69 of 72 positions (95.8 %)
+  static constexpr int kStalksTurntableTotal = 72;
+  static constexpr int kStalksFieldClustered = 26;      ///< field: all 26 plants
+  static constexpr int kStalksFieldTotal = 26;
+};
+
+/// One stalk clustering series: the StalkArray of one topic (e.g. "fill_dbscan", "dbscan_3d").
+struct StalkSeries {
+  std::string label;
+  std::string topic;
+  StalkTally tally;
+  std::size_t frames = 0;                     ///< stalk frames scored
+  std::size_t instances_without_truth = 0;    ///< summed StalkFrameExtras
+  std::size_t stalks_without_plant_stalk = 0;
 };
 
 /// One ranging series: the CornFeatures of one topic (e.g. "fused", "lidar", "depth").
@@ -45,12 +60,20 @@ struct EvaluationResult {
   std::size_t frames_incomplete = 0;  ///< camera frames for which an input never arrived
   std::vector<IcpSeries> icp;
   std::vector<RangingSeries> ranging;
+  std::vector<StalkSeries> stalks;
+  std::string track_topic;  ///< StalkTracks scored for id stability ("" = none)
+  TrackTally tracks;
 };
 
 /// summary.json: {"scenario", "frames_evaluated", "frames_incomplete", "icp_<label>_pct" per series,
 /// "icp_<label>_counted", "range_err_cm": {<label>: {"below_30cm", "beyond_30cm", "all"}} (mean absolute error of
 /// the mean distance), "hull_err_max_cm": {<label>: {...}} (largest feature-point error), "range_objects":
-/// {<label>: n}, and "paper": {...}}; NaN values are written as null.
+/// {<label>: n}; with stalk series: "stalks_clustered" / "stalks_total": {<label>: n} over (frame, plant) pairs,
+/// "stalk_outcomes": {<label>: {clustered, missed, split, partial, merged}}, "stalk_groups_clustered" /
+/// "stalk_groups_clustered_every_frame" / "stalk_groups_total": {<label>: n} over (group, plant) pairs (clustered in
+/// more than half / all of the group's frames), "stalk_plants_clustered" / "stalk_plants_total": {<label>: n}
+/// (plants clustered in at least one frame); with a track topic: "stalk_tracks": {frames, plants,
+/// plants_with_one_id, id_switches, tracks_over_plants}; and "paper": {...}}; NaN values are written as null.
 std::string summary_json(const EvaluationResult& r);
 
 /// report.md: the tables (per group and overall, ours beside the paper's).

@@ -120,6 +120,16 @@ struct FillDbscanResult {
 FillDbscanResult fill_dbscan(const std::vector<Eigen::Vector3d>& points_m, const std::vector<std::uint32_t>& mask_ids,
                              const Eigen::Vector3d& up, const FillDbscanParams& params);
 
+/// The baseline FILL-DBSCAN is measured against (paper 2.4 / 3.3, Fig. 5): plain DBSCAN in 3D of all the
+/// frame's stalk points together (segment_eps_m, segment_min_points; masks ignored), each 3D cluster one
+/// stalk. A stalk split by an occluding leaf stays in pieces. Same result layout as fill_dbscan(): stalks
+/// in cluster order, each with the masks of its points, its centre, extent and diameter as defined above;
+/// num_segment_noise = the 3D noise, num_segments = the clusters, each Stalk::num_segments = 1; no 2D step.
+/// @throws StalksError as fill_dbscan().
+FillDbscanResult dbscan_3d_stalks(const std::vector<Eigen::Vector3d>& points_m,
+                                  const std::vector<std::uint32_t>& mask_ids, const Eigen::Vector3d& up,
+                                  const FillDbscanParams& params);
+
 /// A DBSCAN radius for data of unknown density, the k-distance rule: the `quantile` of the points'
 /// k-distances (k_distances_m(), k = min_points), so that that fraction of the points is core.
 /// Non-finite points are ignored. No finite point: NaN.

@@ -5,9 +5,12 @@
 //   distance(track, observation) = the horizontal distance (perpendicular to `up`) between the
 //     track's position and the observation's centre (stalks are vertical-ish: heights vary with what
 //     a frame sees of the stalk, the ground position does not);
-//   association: greedy global nearest neighbour — all pairs within gate_m, by ascending distance
-//     (ties: smaller track id, then smaller observation index), each track and each observation used
-//     once; an unassociated observation starts a track with the next id (ids start at 1, never reused);
+//   association: greedy global nearest neighbour with a matching cascade — all pairs within gate_m,
+//     the tracks observed more often first (a stalk's established track wins over a duplicate started
+//     next to it by one stray observation, e.g. a leaf labelled stalk: within the gate both are the same
+//     plant), then by ascending distance (ties: smaller track id, then smaller observation index), each
+//     track and each observation used once; an unassociated observation starts a track with the next
+//     id (ids start at 1, never reused);
 //   refinement: position = mean of the associated centres; diameter = mean of the finite diameters
 //     (NaN until one is finite); confirmed once observed min_observations times;
 //   forgetting: a track not observed in the last forget_after_frames frames is removed (0 = never).
