@@ -1,7 +1,10 @@
-# Evaluation: leaf ICP in the field (paper 3.1 and 3.4: 10 sites 40 cm apart, ~8 plants ahead in view).
-# The simulator (free-running, in lockstep with the Evaluator) feeds the recognition stages; the Evaluator scores
-# the segmenter's raw instances and the post-processed leaves per site against the truth.
+# Evaluation: leaf ICP and stalk clustering in the field (paper 3.1 and 3.4: 10 sites 40 cm apart, ~8 plants
+# ahead in view; paper: all 26 plants' stalks clustered). The simulator (free-running, in lockstep with the
+# Evaluator) feeds the recognition and fusion stages; the Evaluator scores, per site and against the truth, the
+# segmenter's raw instances and the post-processed leaves (ICP), the stalks of FILL-DBSCAN and of plain 3D DBSCAN
+# (the baseline) per plant, and whether each plant's stalk keeps one track id over the sites (StalkTracking).
 #   corn eval field_row [segmenter:=oracle|yolov8_onnx] [merge_method:=circles|exact_offset] [seed:=2]
+#                       [odometry:=ground_truth|motion_estimate]
 arguments:
   seed: {default: "1", description: "field, sensor-noise and error-model seed"}
   free_running: {default: "true", description: "run sim time as fast as the graph computes"}
@@ -11,6 +14,26 @@ arguments:
   merge_method: {default: "exact_offset", description: "leaf expansion: circles (paper) or exact_offset"}
   merge_radius_px: {default: "8", description: "leaf expansion radius [px]"}
   segmentation_params: {default: "config/segmentation/oracle.yaml", description: "the segmenter's parameter file"}
+  # FILL-DBSCAN radii, tuned for the density here (the paper's 0.01 m / 20 are for a dense depth cloud near the
+  # camera). The plants are 0.45-1.65 m ahead of the camera and the screening keeps every 2nd depth pixel
+  # (depth_stride_px 2): at 1.65 m a point every ~7 mm across a 2-3 cm stalk (3-4 columns), scattered along the ray
+  # by the D435's depth noise (0.005 z^2 = 1.4 cm). Runs of sites 1-2: with 0.01 m / 20 the far stalks are noise
+  # (every plant in view: 187 of 305 plant-frames missed); with 0.05 m / 20 none of the protocol's plants is missed,
+  # but a short visible piece between two sheaths holds fewer than 20 points at all and is dropped (27 of 238
+  # plant-frames "partial"); 0.05 m / 10 keeps them (238/238).
+  # 0.05 m stays far below half the plant spacing (0.2 m) and the row spacing (0.6 m): no two plants merged.
+  plane_eps_m: {default: "0.05", description: "FILL-DBSCAN ground-plane radius [m]"}
+  plane_min_points: {default: "10", description: "FILL-DBSCAN ground-plane core size"}
+  segment_eps_m: {default: "0.05", description: "3D DBSCAN radius (FILL-DBSCAN segments and the 3D baseline) [m]"}
+  segment_min_points: {default: "10", description: "3D DBSCAN core size"}
+  # Stalk tracking gate: 0.12 m, not the library's 0.08. A plant's observed centre moves from frame to frame as the
+  # segmenter's pieces of its stalk come and go (1 to 5 instances; a leaning stalk's visible part shifts sideways),
+  # and with 0.08 m such a jump started a second track (full runs: 27 id switches, 16 of 26 plants with one id;
+  # 0.12 m: 5 switches, 23 of 26 with odometry:=ground_truth; 23 switches, 18 of 26 with motion_estimate). Below half the plant
+  # spacing (0.2 m), so two plants cannot share a track.
+  track_gate_m: {default: "0.12", description: "stalk tracking association gate [m] (below half the plant spacing)"}
+  odometry: {default: "motion_estimate", description: "stalk tracking odometry: motion_estimate (/fusion/motion, as on the robot) or ground_truth (the simulator's pose: the association alone)"}
+  fusion_mode: {default: "inverse_error", description: "confidence weights: inverse_error, paper_literal, noise_model"}
 
 include:
   - file: ../include/simulator.yaml
@@ -21,6 +44,43 @@ include:
            merge_radius_px: $(arg merge_radius_px), segmentation_params: $(arg segmentation_params)}
 
 processes:
+  - name: fusion
+    use_sim_time: true
+    components:
+      - class: cornfusion::sync::FusionSync
+        name: sync
+        parameters: {timeout_s: 1.0, max_pending_references: 20, camera_tolerance_s: 0.05}
+      - class: cornfusion::projection::ContourScreening
+        name: screening
+      - class: cornfusion::stalks::StalkClustering
+        name: stalks
+        parameters: {method: fill_dbscan, plane_eps_m: $(arg plane_eps_m), plane_min_points: $(arg plane_min_points),
+                     segment_eps_m: $(arg segment_eps_m), segment_min_points: $(arg segment_min_points)}
+      - class: cornfusion::stalks::StalkClustering
+        name: stalks_dbscan_3d
+        parameters: {method: dbscan_3d, output_topic: /stalks/objects_dbscan_3d, stalks_topic: /stalks/clusters_dbscan_3d,
+                     segment_eps_m: $(arg segment_eps_m), segment_min_points: $(arg segment_min_points)}
+      - class: cornfusion::fusion::MotionFusion   # /fusion/motion: confidence weights and the base_link odometry
+        name: motion
+        parameters: {fusion_mode: $(arg fusion_mode)}
+      # Field ranging (paper 3.4): fused with the confidence weights, LiDAR-only, depth-only, side by side.
+      - class: cornfusion::ranging::ObjectRanging
+        name: ranging_fused
+        parameters: {input_topic: /stalks/objects, output_topic: /corn/features, mode: fused,
+                     weights_topic: /fusion/motion, viewing_origin: base_link}
+      - class: cornfusion::ranging::ObjectRanging
+        name: ranging_lidar
+        parameters: {input_topic: /stalks/objects, output_topic: /corn/features_lidar, mode: lidar,
+                     viewing_origin: base_link}
+      - class: cornfusion::ranging::ObjectRanging
+        name: ranging_depth
+        parameters: {input_topic: /stalks/objects, output_topic: /corn/features_depth, mode: depth,
+                     viewing_origin: base_link}
+      - class: cornfusion::stalks::StalkTracking
+        name: stalk_tracking
+        # odometry motion_estimate (default): MotionFusion's registration + gyro odometry, as on the robot;
+        # ground_truth: the simulator's pose, so the id figures measure the association alone.
+        parameters: {odometry: $(arg odometry), gate_m: $(arg track_gate_m)}
   - name: evaluation
     use_sim_time: true
     components:
@@ -31,5 +91,13 @@ processes:
           out_dir: $(arg out_dir)
           instance_topics: [/segmentation/instances, /leaves/checked]
           instance_labels: [raw, post]
+          stalk_topics: [/stalks/clusters, /stalks/clusters_dbscan_3d]
+          stalk_labels: [fill_dbscan, dbscan_3d]
+          stalk_track_topic: /stalks/tracks
+          feature_topics: [/corn/features, /corn/features_lidar, /corn/features_depth]
+          feature_labels: [fused, lidar, depth]
+          # The paper's protocol: at site k the plants 2k-1 .. 2k+6, 0.65-1.85 m ahead of base_link (pairs 0.4 m
+          # apart); the next pair, at 2.25 m, is in view too but outside it.
+          stalk_max_distance_m: 2.05
           group_by: site
           only_at_sites: true

@@ -60,6 +60,65 @@ CORNFUSION_CASE(corn_msgs::msg, ObjectWeight, [](int seed) {
   return w;
 })
 CORNFUSION_CASE(corn_msgs::msg, MotionEstimate, sample_motion_estimate)
+CORNFUSION_CASE(corn_msgs::msg, Stalk, [](int seed) {
+  corn_msgs::msg::Stalk m;
+  m.id(static_cast<uint32_t>(256 * seed));
+  m.fragment_ids({static_cast<uint32_t>(256 * seed), static_cast<uint32_t>(256 * seed + 1)});
+  m.diameter_m(0.025);
+  m.height_min_m(0.05);
+  m.height_max_m(0.6);
+  m.num_points(1234);
+  m.num_segments(2);
+  return m;
+})
+CORNFUSION_CASE(corn_msgs::msg, StalkArray, [](int seed) {
+  corn_msgs::msg::StalkArray m;
+  m.method("fill_dbscan");
+  m.instance_ids_in({static_cast<uint32_t>(seed), 7u});
+  corn_msgs::msg::Stalk st;
+  st.id(static_cast<uint32_t>(seed));
+  m.stalks().push_back(st);
+  return m;
+})
+CORNFUSION_CASE(corn_msgs::msg, StalkTrack, [](int seed) {
+  corn_msgs::msg::StalkTrack m;
+  m.track_id(static_cast<uint32_t>(seed + 1));
+  m.stalk_id(512);
+  m.fragment_ids({512u, 513u});
+  m.diameter_m(0.021);
+  m.observations(9);
+  m.frames_since_seen(0);
+  m.confirmed(true);
+  return m;
+})
+CORNFUSION_CASE(corn_msgs::msg, StalkTracks, [](int seed) {
+  corn_msgs::msg::StalkTracks m;
+  m.odom_frame("odom");
+  m.odometry_status(1);
+  corn_msgs::msg::StalkTrack t;
+  t.track_id(static_cast<uint32_t>(seed));
+  m.tracks().push_back(t);
+  return m;
+})
+CORNFUSION_CASE(corn_msgs::msg, RowLine, [](int seed) {
+  corn_msgs::msg::RowLine m;
+  m.valid(true);
+  m.offset_m(0.3 + seed);
+  m.rms_m(0.01);
+  m.num_stalks(8);
+  m.num_outliers(1);
+  return m;
+})
+CORNFUSION_CASE(corn_msgs::msg, RowLines, [](int seed) {
+  corn_msgs::msg::RowLines m;
+  m.valid(true);
+  m.lateral_offset_m(0.01 * seed);
+  m.heading_rad(0.02);
+  m.heading_error_rad(-0.02);
+  m.quality(0.8);
+  m.num_stalks(16);
+  return m;
+})
 CORNFUSION_CASE(corn_msgs::msg, HullFeatures, sample_hull)
 CORNFUSION_CASE(corn_msgs::msg, CornFeature, sample_corn_feature)
 CORNFUSION_CASE(corn_msgs::msg, CornFeatures, sample_corn_features)
@@ -114,6 +173,12 @@ using AllTypes = ::testing::Types<
     Case<corn_msgs::msg::SensorMotion, corn_msgs::msg::SensorMotionPubSubType>,
     Case<corn_msgs::msg::ObjectWeight, corn_msgs::msg::ObjectWeightPubSubType>,
     Case<corn_msgs::msg::MotionEstimate, corn_msgs::msg::MotionEstimatePubSubType>,
+    Case<corn_msgs::msg::Stalk, corn_msgs::msg::StalkPubSubType>,
+    Case<corn_msgs::msg::StalkArray, corn_msgs::msg::StalkArrayPubSubType>,
+    Case<corn_msgs::msg::StalkTrack, corn_msgs::msg::StalkTrackPubSubType>,
+    Case<corn_msgs::msg::StalkTracks, corn_msgs::msg::StalkTracksPubSubType>,
+    Case<corn_msgs::msg::RowLine, corn_msgs::msg::RowLinePubSubType>,
+    Case<corn_msgs::msg::RowLines, corn_msgs::msg::RowLinesPubSubType>,
     Case<corn_msgs::msg::HullFeatures, corn_msgs::msg::HullFeaturesPubSubType>,
     Case<corn_msgs::msg::CornFeature, corn_msgs::msg::CornFeaturePubSubType>,
     Case<corn_msgs::msg::CornFeatures, corn_msgs::msg::CornFeaturesPubSubType>,
