@@ -144,7 +144,7 @@ class Evaluator : public runtime::Component {
     write_text_file(csv_path_, "stamp_ns,site,step,series,truth_id,visible_px,coverage,iou,fragments,complete\n");
     csv_.open(csv_path_, std::ios::app);
     for (std::size_t k = 0; k < p_.feature_topics.size(); ++k) {
-      result_.ranging.push_back(RangingSeries{p_.feature_labels[k], p_.feature_topics[k], RangingTally{}, 0});
+      result_.ranging.push_back(RangingSeries{p_.feature_labels[k], p_.feature_topics[k], RangingTally{}, 0, {}});
     }
     if (!p_.feature_topics.empty()) {
       write_text_file(p_.out_dir + "/ranging_frames.csv",
@@ -446,6 +446,9 @@ class Evaluator : public runtime::Component {
         RangingSeries& series = result_.ranging[k];
         series.tally.add(matches, site);
         series.unmatched += unmatched;
+        const std::size_t unranged = count_unranged(matches, expected);
+        series.unranged[site] += unranged;
+        if (unranged > 0) count("ranging_unranged_" + series.label, unranged);
         if (unmatched > 0) count("ranging_unmatched_" + series.label, unmatched);
         for (const RangingMatch& m : matches) {
           ranging_csv_ << t << ',' << site << ',' << series.label << ',' << m.truth_id << ',' << int{m.object_class} << ','

@@ -47,8 +47,9 @@ TEST_P(CornEval, RunsAFewFramesAndWritesTheReport) {
     EXPECT_TRUE(summary[key].is_number() || summary[key].is_null()) << key;
   }
   EXPECT_TRUE(summary["paper"].contains("icp_lab_pct"));
-  if (scenario == "lab_ranging_points") {  // the ranging series: fused, lidar, depth, split at 30 cm
+  if (scenario == "lab_ranging_points" || scenario == "field_row") {  // the ranging series, split at 30 cm
     for (const char* mode : {"fused", "lidar", "depth"}) {
+      ASSERT_TRUE(summary["range_unranged"][mode].is_number_unsigned()) << mode;
       for (const char* split : {"below_30cm", "beyond_30cm"}) {
         ASSERT_TRUE(summary["range_err_cm"][mode].contains(split)) << mode << " " << split;
         ASSERT_TRUE(summary["hull_err_max_cm"][mode].contains(split)) << mode << " " << split;

@@ -36,9 +36,17 @@ TEST(RangingError, MatchesByTheOracleIdAndMeasuresErrors) {
   EXPECT_NEAR(m[0].error_mean_m, 0.03, 1e-12);
   EXPECT_NEAR(m[0].error_hull_max_m, 0.05, 1e-12);  // left: 0.85 vs 0.80
   EXPECT_NEAR(m[1].error_mean_m, -0.01, 1e-12);
+  EXPECT_EQ(count_unranged(m, truth), 0u);
   measured[0].mean_m = std::numeric_limits<double>::quiet_NaN();  // non-finite: skipped, counted
-  EXPECT_EQ(match_ranging(measured, truth, &unmatched).size(), 1u);
+  const auto m2 = match_ranging(measured, truth, &unmatched);
+  EXPECT_EQ(m2.size(), 1u);
   EXPECT_EQ(unmatched, 2u);
+  // Truth 7 now has no ranged output; a truth object without a finite mean is not counted.
+  EXPECT_EQ(count_unranged(m2, truth), 1u);
+  std::vector<RangedDistances> truth3 = truth;
+  truth3.push_back(object(11, std::numeric_limits<double>::quiet_NaN()));
+  EXPECT_EQ(count_unranged(m2, truth3), 1u);
+  EXPECT_EQ(count_unranged({}, truth), 2u);
 }
 
 TEST(RangingError, TallySplitsAtThirtyCentimetresAndGroups) {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <unordered_map>
+#include <unordered_set>
 
 namespace cornfusion::evaluation {
 
@@ -33,6 +34,16 @@ std::vector<RangingMatch> match_ranging(const std::vector<RangedDistances>& meas
   }
   if (unmatched != nullptr) *unmatched = missed;
   return out;
+}
+
+std::size_t count_unranged(const std::vector<RangingMatch>& matches, const std::vector<RangedDistances>& truth) {
+  std::unordered_set<uint32_t> ranged;
+  for (const RangingMatch& m : matches) ranged.insert(m.truth_id);
+  std::size_t n = 0;
+  for (const RangedDistances& t : truth) {
+    if (std::isfinite(t.mean_m) && !ranged.count(t.id)) ++n;
+  }
+  return n;
 }
 
 double RangingTally::Cell::mean_abs_error_m() const {

@@ -129,6 +129,9 @@ std::string summary_json(const EvaluationResult& r) {
     auto hull = [](const RangingTally::Cell& c) { return c.n == 0 ? nlohmann::json(nullptr) : nlohmann::json(100.0 * c.hull_max_m); };
     j["hull_err_max_cm"][s.label] = {{"below_30cm", hull(t.below())}, {"beyond_30cm", hull(t.beyond())}, {"all", hull(t.all())}};
     j["range_objects"][s.label] = t.all().n;
+    std::size_t unranged = 0;
+    for (const auto& [g, n] : s.unranged) unranged += n;
+    j["range_unranged"][s.label] = unranged;
   }
   for (const StalkSeries& s : r.stalks) {
     const StalkTally& t = s.tally;
@@ -250,6 +253,17 @@ std::string report_markdown(const EvaluationResult& r) {
       }
       o << "\n";
     }
+    o << "\nTruth objects of the scored frames that were not ranged at all (no output matched them):";
+    for (const RangingSeries& s : r.ranging) {
+      std::size_t total = 0;
+      std::string per;
+      for (const auto& [g, n] : s.unranged) {
+        total += n;
+        if (n > 0) per += (per.empty() ? "" : ", ") + r.group_name + " " + std::to_string(g) + ": " + std::to_string(n);
+      }
+      o << " " << s.label << " " << total << (per.empty() ? "" : " (" + per + ")") << ";";
+    }
+    o << "\n";
     o << "\nPaper (lab, beyond 30 cm, mean distance error): fused " << PaperFigures::kRangeErrLabFusedCm
       << " cm, LiDAR-only " << PaperFigures::kRangeErrLabLidarCm << " cm, depth-only " << PaperFigures::kRangeErrLabDepthCm
       << " cm.\n";

@@ -38,6 +38,10 @@ struct RangingMatch {
 std::vector<RangingMatch> match_ranging(const std::vector<RangedDistances>& measured,
                                         const std::vector<RangedDistances>& truth, std::size_t* unmatched = nullptr);
 
+/// Truth objects with a finite true mean that no match refers to: what the pipeline did not range at all (an
+/// object no sensor measured, or a stage dropped).
+std::size_t count_unranged(const std::vector<RangingMatch>& matches, const std::vector<RangedDistances>& truth);
+
 /// Mean absolute errors per group and split at `split_m` of true distance.
 class RangingTally {
  public:

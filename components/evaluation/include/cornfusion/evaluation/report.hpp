@@ -43,6 +43,7 @@ struct RangingSeries {
   std::string topic;
   RangingTally tally;
   std::size_t unmatched = 0;  ///< objects without a truth object (or non-finite)
+  std::map<int, std::size_t> unranged;  ///< per group: truth objects of the scored frames without a ranged match
 };
 
 /// One ICP series: the instances of one topic (e.g. "raw" = the segmenter, "post" = after merging).
