@@ -11,6 +11,11 @@ namespace {
 using cornfusion::evaluation::match_ranging;
 using cornfusion::evaluation::RangedDistances;
 using cornfusion::evaluation::RangingTally;
+using cornfusion::evaluation::count_unranged;
+using cornfusion::evaluation::kBottom;
+using cornfusion::evaluation::kLeft;
+using cornfusion::evaluation::kRight;
+using cornfusion::evaluation::kTop;
 
 RangedDistances object(uint32_t id, double mean, double hull_offset = 0.0) {
   RangedDistances d;
@@ -35,6 +40,10 @@ TEST(RangingError, MatchesByTheOracleIdAndMeasuresErrors) {
   EXPECT_EQ(m[0].truth_id, 7u);
   EXPECT_NEAR(m[0].error_mean_m, 0.03, 1e-12);
   EXPECT_NEAR(m[0].error_hull_max_m, 0.05, 1e-12);  // left: 0.85 vs 0.80
+  EXPECT_NEAR(m[0].true_feature_m[kLeft], 0.80, 1e-12);
+  EXPECT_NEAR(m[0].error_feature_m[kLeft], 0.05, 1e-12);
+  EXPECT_NEAR(m[0].error_feature_m[kRight], 0.03 - 0.02, 1e-12);
+  EXPECT_NEAR(m[0].error_feature_m[kTop], 0.03, 1e-12);
   EXPECT_NEAR(m[1].error_mean_m, -0.01, 1e-12);
   EXPECT_EQ(count_unranged(m, truth), 0u);
   measured[0].mean_m = std::numeric_limits<double>::quiet_NaN();  // non-finite: skipped, counted
@@ -62,6 +71,11 @@ TEST(RangingError, TallySplitsAtThirtyCentimetresAndGroups) {
   ASSERT_EQ(t.groups().count(3), 1u);
   EXPECT_NEAR(t.groups().at(3).true_mean_sum_m, 1.05, 1e-12);
   EXPECT_NEAR(t.groups().at(3).measured_mean_sum_m, 1.07, 1e-12);
+  // Hull features: left 0.85 (truth 0.80) and 0.24 (0.25); bottom 0.83 and 0.24.
+  EXPECT_NEAR(t.groups().at(3).true_feature_sum_m[kLeft], 1.05, 1e-12);
+  EXPECT_NEAR(t.groups().at(3).measured_feature_sum_m[kLeft], 1.09, 1e-12);
+  EXPECT_NEAR(t.groups().at(3).abs_feature_sum_m[kLeft], 0.06, 1e-12);
+  EXPECT_NEAR(t.groups().at(3).abs_feature_sum_m[kBottom], 0.04, 1e-12);
   EXPECT_TRUE(std::isnan(RangingTally().all().mean_abs_error_m()));
 }
 

@@ -28,8 +28,10 @@ std::vector<RangingMatch> match_ranging(const std::vector<RangedDistances>& meas
     r.object_class = t.object_class;
     r.true_mean_m = t.mean_m;
     r.error_mean_m = m.mean_m - t.mean_m;
-    r.error_hull_max_m = std::max({std::abs(m.left_m - t.left_m), std::abs(m.right_m - t.right_m),
-                                   std::abs(m.top_m - t.top_m), std::abs(m.bottom_m - t.bottom_m)});
+    r.true_feature_m = {t.left_m, t.right_m, t.top_m, t.bottom_m};
+    r.error_feature_m = {m.left_m - t.left_m, m.right_m - t.right_m, m.top_m - t.top_m, m.bottom_m - t.bottom_m};
+    r.error_hull_max_m = std::max({std::abs(r.error_feature_m[kLeft]), std::abs(r.error_feature_m[kRight]),
+                                   std::abs(r.error_feature_m[kTop]), std::abs(r.error_feature_m[kBottom])});
     out.push_back(r);
   }
   if (unmatched != nullptr) *unmatched = missed;
@@ -58,6 +60,11 @@ void RangingTally::add(const std::vector<RangingMatch>& matches, int group) {
       c->hull_max_m = std::max(c->hull_max_m, m.error_hull_max_m);
       c->true_mean_sum_m += m.true_mean_m;
       c->measured_mean_sum_m += m.true_mean_m + m.error_mean_m;
+      for (std::size_t f = 0; f < 4; ++f) {
+        c->true_feature_sum_m[f] += m.true_feature_m[f];
+        c->measured_feature_sum_m[f] += m.true_feature_m[f] + m.error_feature_m[f];
+        c->abs_feature_sum_m[f] += std::abs(m.error_feature_m[f]);
+      }
     }
   }
 }

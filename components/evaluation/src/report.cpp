@@ -253,6 +253,36 @@ std::string report_markdown(const EvaluationResult& r) {
       }
       o << "\n";
     }
+    // Tables 2-3's feature-point columns: per group, the mean distance of each hull extreme, truth and measured.
+    o << "\n### Hull feature points per " << (r.group_name.empty() ? "group" : r.group_name)
+      << " (mean distance of the extreme point, truth vs measured, mean absolute error)\n\n| "
+      << (r.group_name.empty() ? "group" : r.group_name) << " | point | truth [cm]";
+    for (const RangingSeries& s : r.ranging) o << " | " << s.label << " [cm] | err [cm]";
+    o << " |\n|---|---|---:";
+    for (std::size_t k = 0; k < r.ranging.size(); ++k) o << "|---:|---:";
+    o << "|\n";
+    static const char* kFeatureNames[4] = {"left", "right", "top", "bottom"};
+    for (int g : groups) {
+      for (std::size_t f = 0; f < 4; ++f) {
+        const RangingTally::Cell* first = nullptr;
+        for (const RangingSeries& s : r.ranging) {
+          const auto it = s.tally.groups().find(g);
+          if (it != s.tally.groups().end() && first == nullptr) first = &it->second;
+        }
+        o << "| " << g << " | " << kFeatureNames[f] << " | "
+          << (first ? cm(first->true_feature_sum_m[f] / static_cast<double>(first->n)) : "–");
+        for (const RangingSeries& s : r.ranging) {
+          const auto it = s.tally.groups().find(g);
+          if (it == s.tally.groups().end() || it->second.n == 0) {
+            o << " | – | –";
+          } else {
+            const double n = static_cast<double>(it->second.n);
+            o << " | " << cm(it->second.measured_feature_sum_m[f] / n) << " | " << cm(it->second.abs_feature_sum_m[f] / n);
+          }
+        }
+        o << " |\n";
+      }
+    }
     o << "\nTruth objects of the scored frames that were not ranged at all (no output matched them):";
     for (const RangingSeries& s : r.ranging) {
       std::size_t total = 0;

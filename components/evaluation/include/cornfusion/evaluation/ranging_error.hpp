@@ -7,6 +7,7 @@
 // truth association and are not scored.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <map>
@@ -31,7 +32,13 @@ struct RangingMatch {
   double true_mean_m = 0.0;
   double error_mean_m = 0.0;       ///< measured − true
   double error_hull_max_m = 0.0;   ///< the largest |error| of the four feature points
+  /// The four hull feature points' distances (kLeft, kRight, kTop, kBottom): true, and measured − true.
+  std::array<double, 4> true_feature_m{};
+  std::array<double, 4> error_feature_m{};
 };
+
+/// Index of a hull feature point in RangingMatch / RangingTally::Cell arrays.
+enum HullFeature : std::size_t { kLeft = 0, kRight = 1, kTop = 2, kBottom = 3 };
 
 /// Output objects matched to truth objects by truth_id_of(); outputs without a truth object, and non-finite values,
 /// are skipped (counted in `unmatched`). Several outputs of one truth object: each is matched (fragments).
@@ -54,6 +61,9 @@ class RangingTally {
     double hull_max_m = 0.0;       ///< the largest hull feature error seen
     double true_mean_sum_m = 0.0;
     double measured_mean_sum_m = 0.0;
+    std::array<double, 4> true_feature_sum_m{};      ///< per HullFeature
+    std::array<double, 4> measured_feature_sum_m{};
+    std::array<double, 4> abs_feature_sum_m{};
     double mean_abs_error_m() const;  ///< NaN when empty
   };
   const Cell& below() const { return below_; }
