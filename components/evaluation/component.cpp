@@ -35,6 +35,7 @@
 #include "cornfusion/common/time.hpp"
 #include "cornfusion/evaluation/icp.hpp"
 #include "cornfusion/evaluation/ranging_error.hpp"
+#include "cornfusion/evaluation/plots.hpp"
 #include "cornfusion/evaluation/report.hpp"
 #include "cornfusion/evaluation/stalk_scoring.hpp"
 #include "cornfusion/runtime/registry.hpp"
@@ -144,7 +145,7 @@ class Evaluator : public runtime::Component {
     write_text_file(csv_path_, "stamp_ns,site,step,series,truth_id,visible_px,coverage,iou,fragments,complete\n");
     csv_.open(csv_path_, std::ios::app);
     for (std::size_t k = 0; k < p_.feature_topics.size(); ++k) {
-      result_.ranging.push_back(RangingSeries{p_.feature_labels[k], p_.feature_topics[k], RangingTally{}, 0, {}});
+      result_.ranging.push_back(RangingSeries{p_.feature_labels[k], p_.feature_topics[k], RangingTally{}, 0, {}, {}});
     }
     if (!p_.feature_topics.empty()) {
       write_text_file(p_.out_dir + "/ranging_frames.csv",
@@ -451,6 +452,7 @@ class Evaluator : public runtime::Component {
         if (unranged > 0) count("ranging_unranged_" + series.label, unranged);
         if (unmatched > 0) count("ranging_unmatched_" + series.label, unmatched);
         for (const RangingMatch& m : matches) {
+          if (series.errors_vs_distance.size() < kMaxPlotPoints) series.errors_vs_distance.emplace_back(m.true_mean_m, m.error_mean_m);
           ranging_csv_ << t << ',' << site << ',' << series.label << ',' << m.truth_id << ',' << int{m.object_class} << ','
                        << m.true_mean_m << ',' << m.error_mean_m << ',' << m.error_hull_max_m << '\n';
         }
@@ -475,7 +477,15 @@ class Evaluator : public runtime::Component {
   void write_reports() {
     write_text_file(p_.out_dir + "/summary.json", summary_json(result_));
     write_text_file(p_.out_dir + "/report.md", report_markdown(result_));
+    try {
+      write_plots(result_, p_.out_dir);
+    } catch (const std::exception& e) {
+      count("plot_errors");
+      logger().warn(std::string("plots: ") + e.what());
+    }
   }
+  /// The ranging plot keeps this many matches per series (the CSV keeps all).
+  static constexpr std::size_t kMaxPlotPoints = 50000;
 
   Params p_;
   IcpParams icp_params_;

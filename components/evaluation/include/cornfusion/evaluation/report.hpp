@@ -4,6 +4,7 @@
 
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cornfusion/evaluation/icp.hpp"
@@ -44,6 +45,7 @@ struct RangingSeries {
   RangingTally tally;
   std::size_t unmatched = 0;  ///< objects without a truth object (or non-finite)
   std::map<int, std::size_t> unranged;  ///< per group: truth objects of the scored frames without a ranged match
+  std::vector<std::pair<double, double>> errors_vs_distance;  ///< per match (true mean [m], error [m]), for the plot
 };
 
 /// One ICP series: the instances of one topic (e.g. "raw" = the segmenter, "post" = after merging).
