@@ -71,7 +71,8 @@ struct EvaluationResult {
 /// summary.json: {"scenario", "frames_evaluated", "frames_incomplete", "icp_<label>_pct" per series,
 /// "icp_<label>_counted", "range_err_cm": {<label>: {"below_30cm", "beyond_30cm", "all"}} (mean absolute error of
 /// the mean distance), "hull_err_max_cm": {<label>: {...}} (largest feature-point error), "range_objects":
-/// {<label>: n}; with stalk series: "stalks_clustered" / "stalks_total": {<label>: n} over (frame, plant) pairs,
+/// {<label>: n}, "range_unranged": {<label>: n} (truth objects no output matched); with stalk series:
+/// "stalks_clustered" / "stalks_total": {<label>: n} over (frame, plant) pairs,
 /// "stalk_outcomes": {<label>: {clustered, missed, split, partial, merged}}, "stalk_groups_clustered" /
 /// "stalk_groups_clustered_every_frame" / "stalk_groups_total": {<label>: n} over (group, plant) pairs (clustered in
 /// more than half / all of the group's frames), "stalk_plants_clustered" / "stalk_plants_total": {<label>: n}
