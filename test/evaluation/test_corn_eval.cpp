@@ -90,6 +90,28 @@ TEST_P(CornEval, RunsAFewFramesAndWritesTheReport) {
 
 INSTANTIATE_TEST_SUITE_P(Shipped, CornEval, ::testing::Values("lab_leaf_curl", "field_row", "lab_ranging_points", "turntable"));
 
+// corn eval --compare: two experiment files of a group run into OUT/<stem>/ and one table compares their summaries,
+// nested figures by their dotted paths.
+TEST(CornEvalCompare, RunsEveryFileAndPrintsOneTableWithTheNestedFigures) {
+  const auto out = std::filesystem::temp_directory_path() / "cornfusion_corn_eval_compare";
+  std::filesystem::remove_all(out);
+  std::filesystem::create_directories(out);
+  const std::string cmd = "cd " + std::string(CORNFUSION_SOURCE_DIR) + " && " + std::string(CORNFUSION_BINARY_DIR) +
+                          "/bin/corn eval --compare launch_yaml/experiments/fusion_inverse_error.yaml "
+                          "launch_yaml/experiments/fusion_noise_model.yaml --frames 3 --out " +
+                          out.string() + " > " + out.string() + "/log 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd << "\n" << read(out / "log");
+  const std::string log = read(out / "log");
+  EXPECT_NE(log.find("| key | fusion_inverse_error | fusion_noise_model |"), std::string::npos) << log;
+  EXPECT_NE(log.find("| range_err_cm.fused.beyond_30cm |"), std::string::npos) << log;
+  EXPECT_NE(log.find("| frames_evaluated |"), std::string::npos) << log;
+  EXPECT_EQ(log.find("| paper."), std::string::npos) << log;
+  for (const char* run : {"fusion_inverse_error", "fusion_noise_model"}) {
+    EXPECT_TRUE(std::filesystem::exists(out / run / "summary.json")) << run;
+  }
+  std::filesystem::remove_all(out);
+}
+
 // Every shipped top-level launch file loads and validates against the built components (classes, parameters,
 // includes), so a stage rename or a parameter change cannot leave a launch file behind unnoticed.
 TEST(ShippedLaunchFiles, AllLoad) {

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -70,18 +71,26 @@ std::string clock_text(double s) {
   return buf;
 }
 
-/// One Markdown table: a row per numeric key of the runs' summary.json files, a column per run.
+/// One Markdown table: a row per numeric value of the runs' summary.json files — nested ones by their dotted path
+/// (range_err_cm.fused.beyond_30cm); the paper's figures ("paper") are left out — , a column per run.
 std::string compare_table(const std::vector<std::string>& files, const std::vector<std::string>& dirs) {
-  std::vector<nlohmann::json> summaries;
+  std::vector<std::map<std::string, nlohmann::json>> summaries;
   std::vector<std::string> keys;
   for (const std::string& d : dirs) {
     std::ifstream f(d + "/summary.json");
     nlohmann::json j = f ? nlohmann::json::parse(f, nullptr, false) : nlohmann::json();
     if (j.is_discarded() || !j.is_object()) j = nlohmann::json::object();
-    for (const auto& [k, v] : j.items()) {
-      if ((v.is_number() || v.is_null()) && std::find(keys.begin(), keys.end(), k) == keys.end()) keys.push_back(k);
+    std::map<std::string, nlohmann::json> values;
+    const nlohmann::json flat = j.flatten();  // kept: items() refers to it
+    for (const auto& [pointer, v] : flat.items()) {  // "/a/b" -> "a.b"
+      if (pointer.empty()) continue;
+      std::string key = pointer.substr(1);
+      std::replace(key.begin(), key.end(), '/', '.');
+      if (key.rfind("paper.", 0) == 0 || !(v.is_number() || v.is_null())) continue;
+      if (std::find(keys.begin(), keys.end(), key) == keys.end()) keys.push_back(key);
+      values[key] = v;
     }
-    summaries.push_back(std::move(j));
+    summaries.push_back(std::move(values));
   }
   std::ostringstream o;
   o << "| key";
@@ -91,15 +100,16 @@ std::string compare_table(const std::vector<std::string>& files, const std::vect
   o << "|\n";
   for (const std::string& key : keys) {
     o << "| " << key;
-    for (const nlohmann::json& j : summaries) {
+    for (const auto& values : summaries) {
       o << " | ";
-      if (!j.contains(key) || j[key].is_null()) {
+      const auto it = values.find(key);
+      if (it == values.end() || it->second.is_null()) {
         o << "–";
-      } else if (j[key].is_number_integer()) {
-        o << j[key].get<int64_t>();
+      } else if (it->second.is_number_integer()) {
+        o << it->second.get<int64_t>();
       } else {
         char buf[32];
-        std::snprintf(buf, sizeof buf, "%.2f", j[key].get<double>());
+        std::snprintf(buf, sizeof buf, "%.2f", it->second.get<double>());
         o << buf;
       }
     }
