@@ -198,15 +198,14 @@ uint16_t Server::port() const noexcept { return impl_->port; }
 
 void Server::advertise(const std::vector<ChannelInfo>& channels) {
   Impl& m = *impl_;
-  {
-    std::lock_guard<std::mutex> lock(m.mutex);
-    for (const ChannelInfo& c : channels) m.channels[c.id] = c;
-  }
   const std::string text = advertise_json(channels);
-  asio::post(m.ws.get_io_service(), [&m, text] {
+  // The channels join the list and go to the connected clients in one step on the I/O thread, where on_open runs
+  // too: a client connecting meanwhile gets each channel once — in on_open's list or in this advertise, not both.
+  asio::post(m.ws.get_io_service(), [&m, text, channels] {
     std::vector<Hdl> all;
     {
       std::lock_guard<std::mutex> lock(m.mutex);
+      for (const ChannelInfo& c : channels) m.channels[c.id] = c;
       for (const auto& [h, c] : m.clients) all.push_back(h);
     }
     for (const Hdl& h : all) m.send_text(h, text);
