@@ -45,6 +45,7 @@
 #include "corn_msgs/msg/ObjectClass.h"
 #include "corn_msgs/msg/ObjectPointsArray.h"
 #include "corn_msgs/msg/StalkArray.h"
+#include "cornfusion/common/base_binder.hpp"
 #include "cornfusion/common/message_error.hpp"
 #include "cornfusion/common/point_cloud2.hpp"
 #include "cornfusion/projection/transform_tree.hpp"
@@ -71,21 +72,10 @@ struct StalkClusteringParams : FillDbscanParams {
   /// The robot frame whose z axis is up.
   std::string base_frame = "base_link";
 
-  /// Lets FillDbscanParams::describe() declare its fields on a binder of the derived aggregate.
-  template <typename B>
-  struct BaseBinder {
-    B& b;
-    template <typename F>
-    auto field(const char* name, F FillDbscanParams::*member, const char* description) {
-      return b.field(name, static_cast<F StalkClusteringParams::*>(member), description);
-    }
-  };
-
   template <typename B>
   static void describe(B& p) {
     using P = StalkClusteringParams;
-    BaseBinder<B> base{p};
-    FillDbscanParams::describe(base);
+    common::describe_base<P, FillDbscanParams>(p);
     p.field("input_topic", &P::input_topic, "ObjectPointsArray in (ContourScreening's output)");
     p.field("output_topic", &P::output_topic, "ObjectPointsArray out: one object per stalk, leaves unchanged");
     p.field("stalks_topic", &P::stalks_topic, "StalkArray out: the stalks (fragments, centre, diameter) per frame");

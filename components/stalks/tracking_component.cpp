@@ -42,6 +42,7 @@
 #include "corn_msgs/msg/RowLines.h"
 #include "corn_msgs/msg/StalkArray.h"
 #include "corn_msgs/msg/StalkTracks.h"
+#include "cornfusion/common/base_binder.hpp"
 #include "cornfusion/common/time.hpp"
 #include "cornfusion/projection/transform_tree.hpp"
 #include "cornfusion/runtime/registry.hpp"
@@ -71,23 +72,12 @@ struct StalkTrackingParams : StalkTrackerParams, RowFitParams {
   double row_min_x_m = -1.0;
   double row_max_x_m = 3.0;
 
-  /// Declares a base aggregate's fields on a binder of this one.
-  template <typename B, typename Base>
-  struct BaseBinder {
-    B& b;
-    template <typename F>
-    auto field(const char* name, F Base::*member, const char* description) {
-      return b.field(name, static_cast<F StalkTrackingParams::*>(member), description);
-    }
-  };
 
   template <typename B>
   static void describe(B& p) {
     using P = StalkTrackingParams;
-    BaseBinder<B, StalkTrackerParams> tracker{p};
-    StalkTrackerParams::describe(tracker);
-    BaseBinder<B, RowFitParams> rows{p};
-    RowFitParams::describe(rows);
+    common::describe_base<P, StalkTrackerParams>(p);
+    common::describe_base<P, RowFitParams>(p);
     p.field("input_topic", &P::input_topic, "StalkArray in (StalkClustering's stalks_topic)");
     p.field("tracks_topic", &P::tracks_topic, "StalkTracks out: stable track ids per frame");
     p.field("rows_topic", &P::rows_topic, "RowLines out: a line per side, lateral offset, heading, quality");
