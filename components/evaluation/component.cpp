@@ -224,7 +224,7 @@ class Evaluator : public runtime::Component {
     // Frames still waiting for an input at the end were not scored either.
     result_.frames_incomplete += pending_.size();
     try {
-      write_reports();
+      write_reports(/*with_plots=*/true);
     } catch (const std::exception& e) {
       logger().error(std::string("could not write the report: ") + e.what());
     }
@@ -474,9 +474,12 @@ class Evaluator : public runtime::Component {
     ack_pub_.publish(std::move(h));
   }
 
-  void write_reports() {
+  /// The text reports (also every write_every_n_frames frames, so a killed run leaves one); the plots only at the
+  /// end (`with_plots`): redrawing up to kMaxPlotPoints points per series every few frames would be wasted work.
+  void write_reports(bool with_plots = false) {
     write_text_file(p_.out_dir + "/summary.json", summary_json(result_));
     write_text_file(p_.out_dir + "/report.md", report_markdown(result_));
+    if (!with_plots) return;
     try {
       write_plots(result_, p_.out_dir);
     } catch (const std::exception& e) {

@@ -334,15 +334,12 @@ class MotionFusion : public runtime::Component {
     // The motion of F expressed for base_frame (rigid rig): T_b = T_bf T_f T_bf^-1.
     const Eigen::Isometry3d T_base_motion = T_bf * r.motion * T_bf.inverse();
     m.imu_rotation_rad(to_vector3(T_bf.linear() * rotation_vector(r.q_imu_in_frame.toRotationMatrix())));
-    if (T_base_frame || r.motion_state == MotionState::kMissing) {
-      m.base_link_motion(common::to_transform_msg(T_base_motion));
-      m.base_link_motion_status(r.motion_state == MotionState::kRegistered     ? me::BASE_OK
-                                : r.motion_state == MotionState::kRotationOnly ? me::BASE_ROTATION_ONLY
-                                                                               : me::BASE_MISSING);
-    } else {
-      m.base_link_motion(common::to_transform_msg(Eigen::Isometry3d::Identity()));
-      m.base_link_motion_status(me::BASE_MISSING);
-    }
+    // Without base_frame <- F the increment cannot be expressed for base_link: identity, BASE_MISSING.
+    const MotionState state = T_base_frame ? r.motion_state : MotionState::kMissing;
+    m.base_link_motion(common::to_transform_msg(state == MotionState::kMissing ? Eigen::Isometry3d::Identity() : T_base_motion));
+    m.base_link_motion_status(state == MotionState::kRegistered     ? me::BASE_OK
+                              : state == MotionState::kRotationOnly ? me::BASE_ROTATION_ONLY
+                                                                    : me::BASE_MISSING);
     out_.publish(std::move(m));
     obstacles_out_.publish(obstacle_cloud(in, r, T_base_frame));
     count("frames_out");

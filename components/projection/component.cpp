@@ -33,6 +33,7 @@
 #include "cornfusion/common/instances.hpp"
 #include "cornfusion/common/point_cloud2.hpp"
 #include "cornfusion/common/time.hpp"
+#include "cornfusion/common/transform.hpp"
 #include "cornfusion/projection/camera_model.hpp"
 #include "cornfusion/projection/errors.hpp"
 #include "cornfusion/projection/projection.hpp"
@@ -69,18 +70,6 @@ bool store_once(std::shared_ptr<const P>& slot, std::shared_ptr<const P> part) {
   return true;
 }
 
-/// The rigid transform of a TransformStamped, or nullopt if it is not one (non-finite, zero quaternion).
-std::optional<Eigen::Isometry3d> to_isometry(const geometry_msgs::msg::Transform& t) {
-  const Eigen::Quaterniond q(t.rotation().w(), t.rotation().x(), t.rotation().y(), t.rotation().z());
-  const Eigen::Vector3d p(t.translation().x(), t.translation().y(), t.translation().z());
-  const double n = q.norm();
-  if (!std::isfinite(n) || n < 1e-9 || !p.allFinite()) return std::nullopt;
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = q.normalized().toRotationMatrix();
-  T.translation() = p;
-  return T;
-}
-
 }  // namespace
 
 /// Synchronised frames waiting for a missing part (the sync publishes a frame's four messages together).
@@ -114,7 +103,7 @@ class ContourScreening : public runtime::Component {
  private:
   void on_tf(const tf2_msgs::msg::TFMessage& m) {
     for (const auto& t : m.transforms()) {
-      const auto T = to_isometry(t.transform());
+      const auto T = common::to_isometry(t.transform());
       try {
         if (!T) throw std::invalid_argument("not a rigid transform");
         tree_.set(t.header().frame_id(), t.child_frame_id(), *T);

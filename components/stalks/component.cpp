@@ -48,6 +48,7 @@
 #include "cornfusion/common/base_binder.hpp"
 #include "cornfusion/common/message_error.hpp"
 #include "cornfusion/common/point_cloud2.hpp"
+#include "cornfusion/common/transform.hpp"
 #include "cornfusion/projection/transform_tree.hpp"
 #include "cornfusion/runtime/registry.hpp"
 #include "cornfusion/stalks/error.hpp"
@@ -94,18 +95,6 @@ namespace {
 
 constexpr uint8_t kStalk = corn_msgs::msg::ObjectClass_Constants::STALK;
 
-/// The rigid transform of a TransformStamped, or nullopt if it is not one (non-finite, zero quaternion).
-std::optional<Eigen::Isometry3d> to_isometry(const geometry_msgs::msg::Transform& t) {
-  const Eigen::Quaterniond q(t.rotation().w(), t.rotation().x(), t.rotation().y(), t.rotation().z());
-  const Eigen::Vector3d p(t.translation().x(), t.translation().y(), t.translation().z());
-  const double n = q.norm();
-  if (!std::isfinite(n) || n < 1e-9 || !p.allFinite()) return std::nullopt;
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = q.normalized().toRotationMatrix();
-  T.translation() = p;
-  return T;
-}
-
 enum class Sensor : uint8_t { kLidar, kDepth };
 
 }  // namespace
@@ -130,7 +119,7 @@ class StalkClustering : public runtime::Component {
  private:
   void on_tf(const tf2_msgs::msg::TFMessage& m) {
     for (const auto& t : m.transforms()) {
-      const auto T = to_isometry(t.transform());
+      const auto T = common::to_isometry(t.transform());
       try {
         if (!T) throw std::invalid_argument("not a rigid transform");
         tree_.set(t.header().frame_id(), t.child_frame_id(), *T);

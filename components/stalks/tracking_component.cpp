@@ -44,6 +44,7 @@
 #include "corn_msgs/msg/StalkTracks.h"
 #include "cornfusion/common/base_binder.hpp"
 #include "cornfusion/common/time.hpp"
+#include "cornfusion/common/transform.hpp"
 #include "cornfusion/projection/transform_tree.hpp"
 #include "cornfusion/runtime/registry.hpp"
 #include "cornfusion/stalks/error.hpp"
@@ -116,11 +117,6 @@ std::optional<Eigen::Isometry3d> isometry(const Eigen::Quaterniond& q, const Eig
   return T;
 }
 
-std::optional<Eigen::Isometry3d> to_isometry(const geometry_msgs::msg::Transform& t) {
-  return isometry(Eigen::Quaterniond(t.rotation().w(), t.rotation().x(), t.rotation().y(), t.rotation().z()),
-                  Eigen::Vector3d(t.translation().x(), t.translation().y(), t.translation().z()));
-}
-
 std::optional<Eigen::Isometry3d> to_isometry(const geometry_msgs::msg::Pose& p) {
   return isometry(Eigen::Quaterniond(p.orientation().w(), p.orientation().x(), p.orientation().y(), p.orientation().z()),
                   Eigen::Vector3d(p.position().x(), p.position().y(), p.position().z()));
@@ -191,7 +187,7 @@ class StalkTracking : public runtime::Component {
  private:
   void on_tf(const tf2_msgs::msg::TFMessage& m) {
     for (const auto& t : m.transforms()) {
-      const auto T = to_isometry(t.transform());
+      const auto T = common::to_isometry(t.transform());
       try {
         if (!T) throw std::invalid_argument("not a rigid transform");
         tree_.set(t.header().frame_id(), t.child_frame_id(), *T);
@@ -211,7 +207,7 @@ class StalkTracking : public runtime::Component {
       return;
     }
     OdomPose pose;
-    std::optional<Eigen::Isometry3d> inc = to_isometry(m.base_link_motion());
+    std::optional<Eigen::Isometry3d> inc = common::to_isometry(m.base_link_motion());
     const uint8_t status = m.base_link_motion_status();
     if (status == mc::BASE_MISSING || !inc) {
       if (!inc) fail("bad_motion", "MotionEstimate at " + std::to_string(t) + " ns: base_link_motion is not rigid");
