@@ -256,6 +256,8 @@ TEST_F(SegmenterComponentTest, YoloFindsABusAsLeafAndThreePersonsAsStalksOnBusJp
     EXPECT_EQ(leaves, 1);   // the bus
     EXPECT_EQ(stalks, 3);   // the persons
   }
+  // frames_in counts at the start of a callback: the last frame's rejection may still be under way.
+  EXPECT_TRUE(wait_counter("bad_input_zero_size", 1));
   EXPECT_EQ(counter("bad_input_wrong_image_type"), 1u);
   EXPECT_EQ(counter("bad_input_zero_size"), 1u);
   EXPECT_GT(counter("forward_us"), 0u);
