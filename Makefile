@@ -1,6 +1,7 @@
 # The two commands of the README, plus their steps. Thin on purpose: the build is CMake's.
 #   make run   — set up, build, run the default launch file (launch_yaml/demo.yaml)
 #   make test  — set up, build, run the whole CTest suite
+#   make bench-report — build and run every benchmark (docs/performance.md)
 BUILD_DIR  ?= build
 BUILD_TYPE ?= RelWithDebInfo
 JOBS       ?= $(shell nproc)
@@ -8,7 +9,7 @@ CMAKE_ARGS ?=
 ARGS       ?=
 DURATION   ?= 10
 
-.PHONY: all setup configure build run test bench clean
+.PHONY: all setup configure build run test bench bench-report clean
 all: build
 
 setup:
@@ -28,6 +29,10 @@ test: build
 
 bench: build
 	@cmake --build $(BUILD_DIR) --target benchmarks -j $(JOBS)
+
+# Every benchmark in one run, outputs in bench_results/ (docs/performance.md); QUICK=1 for fewer rounds.
+bench-report: build
+	@scripts/bench_all.sh $(BUILD_DIR) bench_results $(if $(QUICK),--quick,)
 
 clean:
 	@rm -rf $(BUILD_DIR)

@@ -36,6 +36,7 @@ Component::Component(const ComponentContext& context) : state_(std::make_shared<
   state_->fq_name = join_ns(o.ns, o.name);
   state_->logger = Logger(state_->fq_name);
   state_->group = context.graph().executor().create_group(state_->fq_name, o.reentrant);
+  context.graph().add_component(state_);
 }
 
 Component::~Component() {

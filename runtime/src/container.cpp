@@ -21,6 +21,24 @@ std::string GraphReport::to_text() const {
   return out;
 }
 
+namespace {
+
+std::map<std::string, CallbackStats> callback_stats_of(const detail::Graph& graph) {
+  std::map<std::string, CallbackStats> out;
+  for (const auto& state : graph.component_states()) {
+    std::lock_guard<std::mutex> lock(state->counters_mutex);
+    CallbackStats& c = out[state->fq_name];
+    c.callbacks = state->callbacks;
+    c.last_ms = state->latency_last_ms;
+    c.max_ms = state->latency_max_ms;
+    c.total_ms = state->latency_sum_ms;
+    c.mean_ms = state->callbacks > 0 ? state->latency_sum_ms / static_cast<double>(state->callbacks) : 0.0;
+  }
+  return out;
+}
+
+}  // namespace
+
 struct Container::Impl {
   ContainerOptions options;
   std::unique_ptr<detail::Graph> graph;
@@ -91,6 +109,7 @@ Component& Container::add_factory(const std::function<std::unique_ptr<Component>
 const std::vector<std::unique_ptr<Component>>& Container::components() const noexcept { return impl_->components; }
 
 void Container::Impl::publish_diagnostics() {
+  const auto stats = callback_stats_of(*graph);
   for (const auto& c : components) {
     auto msg = std::make_shared<corn_msgs::msg::StageDiagnostics>();
     msg->header().stamp(common::from_nanoseconds(std::max<TimeNs>(graph->clock().now(), 0)));
@@ -105,6 +124,11 @@ void Container::Impl::publish_diagnostics() {
       if (name == "callback_exceptions") msg->errors(value);
       if (name == "frames_in") msg->frames_in(value);
       if (name == "frames_out") msg->frames_out(value);
+    }
+    if (const auto it = stats.find(c->name()); it != stats.end()) {
+      msg->latency_last_ms(it->second.last_ms);
+      msg->latency_mean_ms(it->second.mean_ms);
+      msg->latency_max_ms(it->second.max_ms);
     }
     msg->level(msg->errors() > 0 ? corn_msgs::msg::StageDiagnostics_Constants::WARN
                                  : corn_msgs::msg::StageDiagnostics_Constants::OK);
@@ -163,6 +187,8 @@ bool Container::wait_for(const std::function<bool()>& pred, std::chrono::millise
   }
   return true;
 }
+
+std::map<std::string, CallbackStats> Container::callback_stats() const { return callback_stats_of(*impl_->graph); }
 
 TransportCounters Container::counters() const {
   TransportCounters c = impl_->graph->counters();

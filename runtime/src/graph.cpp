@@ -225,6 +225,22 @@ std::shared_ptr<SubscriptionEndpoint> Graph::add_subscription(
   return s;
 }
 
+void Graph::add_component(const std::shared_ptr<ComponentState>& component) {
+  std::lock_guard<std::mutex> lock(components_mutex_);
+  components_.erase(std::remove_if(components_.begin(), components_.end(), [](const auto& w) { return w.expired(); }),
+                    components_.end());
+  components_.push_back(component);
+}
+
+std::vector<std::shared_ptr<ComponentState>> Graph::component_states() const {
+  std::lock_guard<std::mutex> lock(components_mutex_);
+  std::vector<std::shared_ptr<ComponentState>> out;
+  for (const auto& w : components_) {
+    if (auto s = w.lock()) out.push_back(std::move(s));
+  }
+  return out;
+}
+
 void Graph::remove(ComponentState& component) {
   for (const auto& s : component.subscriptions) {
     std::lock_guard<std::mutex> lock(s->topic->mutex);

@@ -118,6 +118,10 @@ class Graph {
       const std::string& topic, const TypeInfo& type, const Qos& qos, ComponentState* owner,
       std::function<void(const std::shared_ptr<const void>&)> callback, bool direct = false);
   void remove(ComponentState& component);
+  /// Registers a component's state (its callback statistics are read through component_states()).
+  void add_component(const std::shared_ptr<ComponentState>& component);
+  /// The states of the components still alive, in creation order.
+  std::vector<std::shared_ptr<ComponentState>> component_states() const;
   void publish(PublisherEndpoint& endpoint, std::shared_ptr<const void> msg);
 
   void add_timer(std::shared_ptr<TimerEntry> timer);
@@ -148,6 +152,7 @@ class Graph {
   std::unique_ptr<DdsParticipant> dds_;
   mutable std::mutex topics_mutex_;
   std::map<std::string, std::unique_ptr<TopicEntry>> topics_;
+  mutable std::mutex components_mutex_;
   std::vector<std::weak_ptr<ComponentState>> components_;
 
   std::mutex timers_mutex_;

@@ -138,3 +138,17 @@ add_dependencies(bench_pipeline cornfusion_sim_components cornfusion_segmentatio
                  cornfusion_stalks_component cornfusion_evaluation_components)
 add_dependencies(benchmarks bench_pipeline)
 # ---- end pipeline ----
+
+# ---- graph ----
+# End-to-end latency per frame in the real graph (launch_yaml/eval/field_row.yaml in one container, as corn eval
+# runs it): wall time from each sensor message to every stage's output of the same stamp, per-stage callback time,
+# against the 100 ms budget (docs/performance.md, "End to end in the graph").
+add_executable(bench_graph EXCLUDE_FROM_ALL bench_graph.cpp)
+target_link_libraries(bench_graph PRIVATE cornfusion_runtime cornfusion_msgs cornfusion_warnings)
+target_compile_definitions(bench_graph PRIVATE CORNFUSION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(bench_graph cornfusion_sim_components cornfusion_segmentation_components
+                 cornfusion_leaf_postprocess_components cornfusion_sync_component cornfusion_projection_component
+                 cornfusion_stalks_component cornfusion_fusion_component cornfusion_ranging_component
+                 cornfusion_evaluation_components)
+add_dependencies(benchmarks bench_graph)
+# ---- end graph ----

@@ -3,11 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <map>
+#include <mutex>
 #include <thread>
 
 #include "../../runtime/src/executor.hpp"
 #include "cornfusion/runtime/container.hpp"
 #include "cornfusion/runtime/registry.hpp"
+#include "corn_msgs/msg/StageDiagnostics.h"
 #include "rosgraph_msgs/msg/Clock.h"
 #include "toys.hpp"
 
@@ -274,6 +277,60 @@ TEST(Subscription, KeepLastQueueDropsOldestAndCounts) {
   c.shutdown(true);
   EXPECT_EQ(sink.secs, (std::vector<int32_t>{8, 9, 10}));
   EXPECT_EQ(sink.counters().at("dropped"), 7u);
+}
+
+class Busy : public runtime::Component {
+ public:
+  explicit Busy(const runtime::ComponentContext& ctx) : Component(ctx) {
+    subscribe<std_msgs::msg::Header>("/in", keep_all_reliable(), [this](std::shared_ptr<const std_msgs::msg::Header>) {
+      std::this_thread::sleep_for(5ms);  // a known lower bound of the callback's wall time
+      ++calls;
+    });
+  }
+  std::atomic<int> calls{0};
+};
+
+class DiagnosticsCollector : public runtime::Component {
+ public:
+  explicit DiagnosticsCollector(const runtime::ComponentContext& ctx) : Component(ctx) {
+    subscribe<corn_msgs::msg::StageDiagnostics>(
+        "/diagnostics/stages", keep_all_reliable(), [this](std::shared_ptr<const corn_msgs::msg::StageDiagnostics> m) {
+          std::lock_guard<std::mutex> lock(mutex);
+          last[m->stage()] = *m;
+        });
+  }
+  std::mutex mutex;
+  std::map<std::string, corn_msgs::msg::StageDiagnostics> last;
+};
+
+TEST(Diagnostics, CallbackWallTimeIsMeasuredAndPublished) {
+  ContainerOptions o = local(2);
+  o.diagnostics_period_s = 0.02;
+  Container c(o);
+  auto& feeder = c.add<Feeder>(named("feeder"));
+  auto& busy = c.add<Busy>(named("busy"));
+  auto& collector = c.add<DiagnosticsCollector>(named("collector"));
+  c.start();
+  for (int i = 0; i < 3; ++i) feeder.pub.publish(std_msgs::msg::Header());
+  ASSERT_TRUE(Container::wait_for([&] { return busy.calls == 3; }, 5s));
+  const runtime::CallbackStats s = c.callback_stats().at("/busy");
+  EXPECT_EQ(s.callbacks, 3u);
+  EXPECT_GE(s.mean_ms, 5.0);
+  EXPECT_GE(s.max_ms, s.mean_ms);
+  EXPECT_GE(s.total_ms, 15.0);
+  EXPECT_NEAR(s.total_ms, 3.0 * s.mean_ms, 1e-9);
+  EXPECT_EQ(c.callback_stats().at("/feeder").callbacks, 0u);  // publishes from outside: no callback of its own
+  ASSERT_TRUE(Container::wait_for(
+      [&] {
+        std::lock_guard<std::mutex> lock(collector.mutex);
+        const auto it = collector.last.find("/busy");
+        return it != collector.last.end() && it->second.latency_max_ms() >= 5.0;
+      },
+      5s));
+  c.shutdown();  // no collector callback runs after this: its map can be read without racing
+  const auto& d = collector.last.at("/busy");
+  EXPECT_GE(d.latency_mean_ms(), 5.0);
+  EXPECT_GE(d.latency_last_ms(), 5.0);
 }
 
 struct ParamsUnderTest {

@@ -38,6 +38,16 @@ struct TransportCounters {
   uint64_t callback_exceptions = 0;  ///< callbacks that threw
 };
 
+/// Wall time spent in one component's callbacks (subscriptions and timers), since it was created. The same
+/// figures go into its StageDiagnostics (latency_last_ms, latency_mean_ms, latency_max_ms).
+struct CallbackStats {
+  uint64_t callbacks = 0;
+  double last_ms = 0.0;
+  double mean_ms = 0.0;   ///< 0 before the first callback
+  double max_ms = 0.0;
+  double total_ms = 0.0;
+};
+
 /// One endpoint seen in the graph (local or discovered).
 struct EndpointInfo {
   std::string topic;       ///< ROS name, e.g. "/lidar/points"
@@ -99,6 +109,8 @@ class Container {
   static bool wait_for(const std::function<bool()>& pred, std::chrono::milliseconds timeout);
 
   TransportCounters counters() const;
+  /// Per component (fully qualified name): the wall time of its callbacks so far.
+  std::map<std::string, CallbackStats> callback_stats() const;
   /// Local endpoints plus those discovered through DDS.
   std::vector<EndpointInfo> endpoints() const;
   /// Number of remote (other participant) DDS readers matched on a topic this process publishes.
