@@ -88,7 +88,7 @@ inline uint8_t srgb_index(const std::array<uint8_t, 4096>& table, float linear) 
 }
 
 /// 8-bit value + fixed-point noise (1/256 DN), rounded half up and clamped to [0, 255].
-inline uint8_t add_noise(uint8_t value, int32_t noise_fp) {
+inline uint8_t add_noise(uint32_t value, int32_t noise_fp) {
   const int32_t v = ((static_cast<int32_t>(value) << 8) + noise_fp + 128) >> 8;  // arithmetic shift: floor
   return static_cast<uint8_t>(std::min(std::max(v, 0), 255));
 }
@@ -215,6 +215,11 @@ struct CameraScratch {
   std::vector<float> visibility, cos_incidence;
   std::vector<float> z_measurable;  ///< true depth where measurable (in [min_z, max_z]), else -1
   std::vector<float> depth_field;   ///< the correlated depth error's grid of unit normals
+  std::vector<int32_t> field_col;   ///< per column: its cell of the grid
+  std::vector<float> field_wx;      ///< per column: its bilinear weight towards the next cell
+  std::vector<float> field_norm;    ///< per column: 1 / sqrt of its share of the interpolation's variance
+  std::vector<float> field_row;     ///< per grid column: the two grid rows of this image row blended
+  std::vector<float> field_px;      ///< per column of this row: the correlated error, unit variance x gain
 };
 
 CameraScratch& camera_scratch() {
@@ -364,13 +369,17 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
     for (std::size_t j = 0; j < m; ++j) {
       const std::size_t k = raster ? j : inverse[j] - i0u;
       const RayHit& h = hits[k];
-      std::array<uint8_t, 3> dn;
+      // The three encoded channels in registers (a byte array here would be stored and reloaded as
+      // one word: a store-forwarding stall per pixel).
+      uint32_t d0, d1, d2;
       if (!h.hit) {
         z_row[j] = 0.0f;
         z_measurable[i0 + j] = -1.0f;
         id_row[j] = 0;
         cls_row[j] = 0;
-        dn = sky_dn;
+        d0 = sky_dn[0];
+        d1 = sky_dn[1];
+        d2 = sky_dn[2];
       } else {
         const Eigen::Vector3f& dir = dirs[k];
         const float z = h.distance_m * rays_optical_[i0 + j].z();
@@ -403,19 +412,21 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
         }
         const float sky_light = ambient * (0.6f + 0.4f * std::max(0.0f, h.normal_world.z()));
         const float e = exposure * scale * (sky_light + direct);
-        for (std::size_t c = 0; c < 3; ++c) dn[c] = srgb_index(srgb, albedo[c] * e);
+        d0 = srgb_index(srgb, albedo[0] * e);
+        d1 = srgb_index(srgb, albedo[1] * e);
+        d2 = srgb_index(srgb, albedo[2] * e);
       }
       uint8_t* px = rgb_row + 3 * j;
       if (cnoise > 0.0f) {
         // Three table normals (12 bits each) from one draw, in 1/256 DN.
         const uint64_t r = fast();
-        px[0] = add_noise(dn[0], noise_fp[r >> 52]);
-        px[1] = add_noise(dn[1], noise_fp[(r >> 40) & 4095u]);
-        px[2] = add_noise(dn[2], noise_fp[(r >> 28) & 4095u]);
+        px[0] = add_noise(d0, noise_fp[r >> 52]);
+        px[1] = add_noise(d1, noise_fp[(r >> 40) & 4095u]);
+        px[2] = add_noise(d2, noise_fp[(r >> 28) & 4095u]);
       } else {
-        px[0] = dn[0];
-        px[1] = dn[1];
-        px[2] = dn[2];
+        px[0] = static_cast<uint8_t>(d0);
+        px[1] = static_cast<uint8_t>(d1);
+        px[2] = static_cast<uint8_t>(d2);
       }
     }
   }
@@ -443,17 +454,45 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
     for (float& g : buf.depth_field) g = normal_table[fast() & 4095u];
   }
   const float* field = buf.depth_field.data();
+  // The field's bilinear weights are separable: per column its cell, weight and 1 / sqrt of its share
+  // of the interpolation's variance, per row the same; per row the two grid rows are blended once.
   const float inv_cell = 1.0f / static_cast<float>(cell);
+  buf.field_col.resize(Wz);
+  buf.field_wx.resize(Wz);
+  buf.field_row.resize(static_cast<std::size_t>(gw));
+  buf.field_px.resize(Wz);
+  int32_t* col_cell = buf.field_col.data();
+  float* col_w = buf.field_wx.data();
+  buf.field_norm.resize(Wz);
+  float* col_norm = buf.field_norm.data();
+  for (int u = 0; u < W; ++u) {
+    const int gx = u / cell;
+    const float fx = (static_cast<float>(u - gx * cell) + 0.5f) * inv_cell;
+    col_cell[u] = gx;
+    col_w[u] = fx;
+    col_norm[u] = 1.0f / std::sqrt((1.0f - fx) * (1.0f - fx) + fx * fx);
+  }
+  float* blend = buf.field_row.data();
+  float* field_px = buf.field_px.data();
   auto* out = f.depth_mm.ptr<uint16_t>(0);
+  std::fill(out, out + n, uint16_t{0});
   for (int v = 0; v < H; ++v) {
-    const int gy = v / cell;
-    const float fy = (static_cast<float>(v - gy * cell) + 0.5f) * inv_cell;
-    const float* row0 = field + static_cast<std::ptrdiff_t>(gy) * gw;
-    const float* row1 = row0 + gw;
-    const float sy = (1.0f - fy) * (1.0f - fy) + fy * fy;
+    const std::size_t row = static_cast<std::size_t>(v) * Wz;
+    if (field_gain > 0.0f) {
+      const int gy = v / cell;
+      const float fy = (static_cast<float>(v - gy * cell) + 0.5f) * inv_cell;
+      const float* row0 = field + static_cast<std::ptrdiff_t>(gy) * gw;
+      const float* row1 = row0 + gw;
+      const float gain = field_gain / std::sqrt((1.0f - fy) * (1.0f - fy) + fy * fy);
+      for (int g = 0; g < gw; ++g) blend[g] = gain * ((1.0f - fy) * row0[g] + fy * row1[g]);
+      for (int u = 0; u < W; ++u) {
+        const int gx = col_cell[u];
+        const float fx = col_w[u];
+        field_px[u] = col_norm[u] * ((1.0f - fx) * blend[gx] + fx * blend[gx + 1]);
+      }
+    }
     for (int u = 0; u < W; ++u) {
-      const std::size_t i = static_cast<std::size_t>(v) * Wz + static_cast<std::size_t>(u);
-      out[i] = 0;
+      const std::size_t i = row + static_cast<std::size_t>(u);
       const float z = z_true[i];
       if (z < 0.0f) continue;
       const uint64_t r = fast();
@@ -487,13 +526,7 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
       }
       if (!valid) continue;
       float e = white_gain * normal_table[r & 4095u];
-      if (field_gain > 0.0f) {
-        const int gx = u / cell;
-        const float fx = (static_cast<float>(u - gx * cell) + 0.5f) * inv_cell;
-        const float g = (1.0f - fy) * ((1.0f - fx) * row0[gx] + fx * row0[gx + 1]) +
-                        fy * ((1.0f - fx) * row1[gx] + fx * row1[gx + 1]);
-        e += field_gain * g / std::sqrt(sy * ((1.0f - fx) * (1.0f - fx) + fx * fx));
-      }
+      if (field_gain > 0.0f) e += field_px[u];
       z_meas += sigma_of_z(z_meas) * e;
       const float mm = z_meas * 1000.0f + 0.5f;
       if (mm >= 1.0f && mm < 65536.0f) out[i] = static_cast<uint16_t>(mm);

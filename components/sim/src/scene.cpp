@@ -130,11 +130,17 @@ struct EmbreeScene::Impl {
   std::unordered_map<uint32_t, unsigned> by_instance;  // instance id → geomID (single-instance meshes)
   std::size_t triangles = 0;
   TriangleRaster raster;                             // objects = geomIDs (options.raster)
-  // Per raster key: the triangle as resolve() needs it (one record, two cache lines, per pixel).
-  struct KeyTriangle {
+  // Per raster key: the triangle as resolve() needs it, with its labels and unit geometric normal, so
+  // a pixel reads one record of two cache lines and nothing else (128 bytes a triangle: ~45 MB for the
+  // default field).
+  struct alignas(64) KeyTriangle {
     Eigen::Vector3f v0, e1, e2;  // e1 = v1 - v0, e2 = v2 - v0
     std::array<Eigen::Vector3f, 3> corner_normals;
-    uint32_t geom = 0, prim = 0;
+    Eigen::Vector3f ng = Eigen::Vector3f::UnitZ();  // e1 x e2, normalised (0 for a degenerate triangle)
+    bool ng_valid = false;                          // e1 x e2 has a non-zero length
+    bool smooth = false;
+    uint8_t object_class = 0;
+    uint32_t instance_id = 0, plant_id = 0;
   };
   std::vector<KeyTriangle> key_triangles;
   Eigen::AlignedBox3f bounds;                        // of every mesh the scene has held
@@ -214,8 +220,17 @@ struct EmbreeScene::Impl {
       kt.e1 = g.mesh.vertices_world[t[1]] - kt.v0;
       kt.e2 = g.mesh.vertices_world[t[2]] - kt.v0;
       if (g.smooth) kt.corner_normals = g.corner_normals[slot.triangle];
-      kt.geom = slot.object;
-      kt.prim = slot.triangle;
+      kt.smooth = g.smooth;
+      // The unit geometric normal, once per triangle instead of once per pixel (same float operations).
+      const Eigen::Vector3f ng = kt.e1.cross(kt.e2);
+      const float len = ng.norm();
+      kt.ng_valid = len > 0.0f;
+      kt.ng = kt.ng_valid ? Eigen::Vector3f(ng / len) : Eigen::Vector3f::Zero();
+      RayHit labels;
+      g.label(slot.triangle, labels);
+      kt.instance_id = labels.instance_id;
+      kt.object_class = labels.object_class;
+      kt.plant_id = labels.plant_id;
     }
   }
 
@@ -576,14 +591,14 @@ void EmbreeScene::resolve(const Eigen::Vector3f* origins_world, const Eigen::Vec
       Impl::miss(max_range_m, hit);
       continue;
     }
-    const Geometry& g = s.geometries[kt.geom];
     hit.hit = true;
     hit.distance_m = t;
-    g.label(kt.prim, hit);
+    hit.instance_id = kt.instance_id;
+    hit.object_class = kt.object_class;
+    hit.plant_id = kt.plant_id;
     // The geometric normal facing the ray (det = -d . (e1 x e2)), and the smooth one as finish() makes it.
-    Eigen::Vector3f ng = kt.e1.cross(kt.e2);
-    if (det < 0.0f) ng = -ng;
-    if (g.smooth) {
+    const Eigen::Vector3f ng = det < 0.0f ? Eigen::Vector3f(-kt.ng) : kt.ng;
+    if (kt.smooth) {
       u = std::clamp(u, 0.0f, 1.0f);
       v = std::clamp(v, 0.0f, 1.0f - u);
       const auto& c = kt.corner_normals;
@@ -598,8 +613,7 @@ void EmbreeScene::resolve(const Eigen::Vector3f* origins_world, const Eigen::Vec
         }
       }
     }
-    const float len = ng.norm();
-    hit.normal_world = len > 0.0f ? Eigen::Vector3f(ng / len) : Eigen::Vector3f(-d);
+    hit.normal_world = kt.ng_valid ? ng : Eigen::Vector3f(-d);
   }
   if (redo.empty()) return;
   // The rest as rays, in batches.
