@@ -1,11 +1,14 @@
 // bench_sim_rig: simulated seconds per second of CPU for the default rig (camera 30 Hz + LiDAR 10 Hz + IMU
 // 200 Hz) over a scenario, per sensor and together, on one thread — what FieldSimulator does per sim second,
 // without the publishing. The target: >= 1.5 sim s per s for the whole rig on one core.
-//   build/bin/bench_sim_rig [SCENARIO_SIM_SECONDS=3] [--truth]
+//   build/bin/bench_sim_rig [SCENARIO_SIM_SECONDS=3] [--truth] [--checksum]
 // The scenario is `drive` (config/scenarios/drive.yaml's values are SimulationParams' defaults). --truth adds
 // the per-object ground truth with every 3rd camera frame (what the component does while someone reads it).
+// --checksum prints a hash (FNV-1a) of every camera frame's images: two builds that print the same
+// checksums rendered the same frames bit for bit (for optimisations meant to keep the outputs).
 #include <time.h>
 
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -35,10 +38,13 @@ std::string cpu_model() {
 int main(int argc, char** argv) {
   double sim_seconds = 3.0;
   bool truth = false;
+  bool checksum = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--truth") {
       truth = true;
+    } else if (a == "--checksum") {
+      checksum = true;
     } else {
       sim_seconds = std::atof(argv[i]);
     }
@@ -66,6 +72,16 @@ int main(int argc, char** argv) {
     const cornfusion::sim::CameraShot shot = sim.camera_frame(k);
     camera_s += thread_cpu_s() - t0;
     ++frames;
+    if (checksum) {
+      uint64_t h = 1469598103934665603ull;
+      for (const cv::Mat* m : {&shot.frame.rgb8, &shot.frame.depth_mm, &shot.frame.instance_id, &shot.frame.object_class,
+                               &shot.frame.true_depth_m}) {
+        const cv::Mat c = m->isContinuous() ? *m : m->clone();
+        const auto* b = c.ptr<uint8_t>(0);
+        for (std::size_t i = 0; i < c.total() * c.elemSize(); ++i) h = (h ^ b[i]) * 1099511628211ull;
+      }
+      std::printf("  frame %lld checksum %016llx\n", static_cast<long long>(k), static_cast<unsigned long long>(h));
+    }
     if (truth && k % 3 == 0) {
       const double t1 = thread_cpu_s();
       (void)sim.object_truth(shot);
