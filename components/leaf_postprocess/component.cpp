@@ -1,7 +1,7 @@
 // The leaf post-processing stages as components (DESIGN §5 steps 4-6; docs/algorithms/leaf_postprocess.md).
 // Each is its own component, so a launch file can swap or drop one:
 //   MaskPostprocess  /segmentation/instances -> /leaves/postprocessed
-//   LeafMerge        /leaves/postprocessed (+ with radius_m > 0: /camera/aligned_depth_to_color/image_raw,
+//   LeafMerge        /leaves/postprocessed (+ with radius_m > 0 or a depth rule: /camera/aligned_depth_to_color/image_raw,
 //                    /camera/color/camera_info) -> /leaves/merged
 //   OverlapCheck     /leaves/merged + /camera/aligned_depth_to_color/image_raw + /camera/color/camera_info
 //                    -> /leaves/checked
@@ -163,7 +163,7 @@ class LeafMerge : public DepthPairedStage {
   explicit LeafMerge(const runtime::ComponentContext& ctx)
       : DepthPairedStage(ctx), p_(params<Params>()) {
     out_ = publisher<InstancesMsg>("/leaves/merged", runtime::Qos::reliable());
-    if (p_.radius_m > 0.0 || p_.max_depth_step_m > 0.0) {  // metric radius or depth gate: paired with depth
+    if (p_.radius_m > 0.0 || p_.max_depth_step_m > 0.0 || p_.max_gap_depth_step_m > 0.0) {  // needs depth: paired
       subscribe_paired("/leaves/postprocessed", p_.queue_size, [this](const InstancesMsg& i, const ImageMsg& d, const InfoMsg& c) {
         on_frame(i, &d, &c);
       });
@@ -187,6 +187,7 @@ class LeafMerge : public DepthPairedStage {
       if (r.spacing_widened > 0) count("spacing_widened", r.spacing_widened);
       if (r.links_refused_by_depth > 0) count("links_refused_by_depth", r.links_refused_by_depth);
       if (r.links_refused_touching > 0) count("links_refused_touching", r.links_refused_touching);
+      if (r.links_refused_gap_behind > 0) count("links_refused_gap_behind", r.links_refused_gap_behind);
       out_.publish(common::to_msg(r.instances, msg.header()));
       count("frames_out");
     });

@@ -9,8 +9,10 @@ arguments:
   out_dir: {default: "eval/lab_leaf_curl", description: "report folder"}
   segmenter: {default: "oracle", description: "segmentation backend: oracle or yolov8_onnx"}
   merge_method: {default: "exact_offset", description: "leaf expansion: circles (paper) or exact_offset"}
-  merge_radius_px: {default: "8", description: "leaf expansion radius [px]"}
+  merge_radius_px: {default: "4", description: "leaf expansion radius [px] (4: docs/algorithms/leaf_postprocess.md, radius sweep)"}
   merge_radius_m: {default: "0", description: "metric leaf expansion radius [m]; 0 = merge_radius_px"}
+  merge_gap_depth_step_m: {default: "0.05", description: "leaf merge gap rule: no link across a gap farther behind than this [m]; 0 = off"}
+  merge_require_contact_depth: {default: "true", description: "leaf merge: no link without depth at the contact; false = linked without evidence"}
   subject_only: {default: "true", description: "ICP of the gripped leaf only (the paper's protocol); false = every leaf in view"}
   segmentation_params: {default: "config/segmentation/oracle.yaml", description: "the segmenter's parameter file"}
 
@@ -21,6 +23,7 @@ include:
   - file: ../include/recognition.yaml
     args: {seed: $(arg seed), segmenter: $(arg segmenter), merge_method: $(arg merge_method),
            merge_radius_px: $(arg merge_radius_px), merge_radius_m: $(arg merge_radius_m),
+           merge_gap_depth_step_m: $(arg merge_gap_depth_step_m), merge_require_contact_depth: $(arg merge_require_contact_depth),
            segmentation_params: $(arg segmentation_params)}
 
 processes:

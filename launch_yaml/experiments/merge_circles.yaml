@@ -3,6 +3,8 @@
 #   merge_circles         the paper's construction: circles at equal spacing along every edge, their envelope
 #   merge_metric_radius   the exact offset with a metric radius, 1 cm on the leaf (px = fx d / z per fragment)
 #                         instead of 8 px
+#   merge_no_gap_rule     the exact offset without the gap rule (a link across a gap that lies behind the fragments)
+#   merge_no_contact_depth  the exact offset, linking fragments without depth at their contact (as the paper)
 # Every file of the group is this text with a different last line; compare them with
 #   corn eval --compare launch_yaml/experiments/<a>.yaml launch_yaml/experiments/<b>.yaml ...
 arguments:

@@ -6,8 +6,10 @@ arguments:
   segmenter: {default: "oracle", description: "oracle (simulator truth + YOLO-like errors) or yolov8_onnx"}
   segmentation_params: {default: "config/segmentation/oracle.yaml", description: "the segmenter's parameter file"}
   merge_method: {default: "exact_offset", description: "circles (paper 2.2) or exact_offset (Clipper)"}
-  merge_radius_px: {default: "8", description: "expansion radius [px]"}
+  merge_radius_px: {default: "4", description: "expansion radius [px]"}
   merge_radius_m: {default: "0", description: "metric expansion radius [m] (px = fx d / z per fragment); 0 = merge_radius_px"}
+  merge_gap_depth_step_m: {default: "0.05", description: "gap rule: no link where the gap to be filled lies farther behind the fragments [m]; 0 = off"}
+  merge_require_contact_depth: {default: "true", description: "no link without depth at the fragments' contact; false = linked without evidence"}
 
 processes:
   - name: perception
@@ -27,5 +29,7 @@ processes:
           method: $(arg merge_method)
           radius_px: $(arg merge_radius_px)
           radius_m: $(arg merge_radius_m)
+          max_gap_depth_step_m: $(arg merge_gap_depth_step_m)
+          require_contact_depth: $(arg merge_require_contact_depth)
       - class: cornfusion::leaf_postprocess::OverlapCheck
         name: overlap_check

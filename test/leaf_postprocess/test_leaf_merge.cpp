@@ -183,6 +183,128 @@ TEST_P(LeafMerging, DepthGateLooksOnlyNearTheContact) {
   EXPECT_EQ(res.links_refused_by_depth, 1u);
 }
 
+// The gap rule: the pixels the closing would fill between two fragments (here the 6 x 20 px strip between the
+// facing edges, x 130-136) must not lie behind both fragments' contact depths by more than max_gap_depth_step_m
+// in more than max_gap_behind_fraction of them. Both fragments at 0.5 m; what lies in the gap decides.
+LeafMergeParams gap_rule(OffsetMethod m) {
+  LeafMergeParams p = params(m, 5.0);
+  p.max_gap_depth_step_m = 0.05;
+  p.max_gap_behind_fraction = 0.5;
+  return p;
+}
+
+TEST_P(LeafMerging, GapRuleLinksFragmentsWhoseGapLiesAtLeafDepth) {
+  // One leaf, seen edge-on (or saturated) along the strip: the gap is the leaf itself, 0.5-0.53 m.
+  DepthFrame d = test::flat_depth(0.5);
+  test::paint_depth(d, rect(131, 100, 4, 20), 0.53);  // within the 0.05 m step
+  const LeafMergeResult res = merge_leaves(two_leaves(6.0), gap_rule(GetParam()), &d);
+  EXPECT_EQ(res.instances.instances.size(), 1u);
+  EXPECT_EQ(res.links_refused_gap_behind, 0u);
+  ASSERT_EQ(res.candidates.size(), 1u);
+  const LinkCandidate& c = res.candidates[0];
+  EXPECT_EQ(c.decision, LinkCandidate::Decision::kLinked);
+  // The strip, 6 x 20 px with ±1 px of rasterisation at each facing edge and corner.
+  EXPECT_NEAR(static_cast<double>(c.gap_px), 6.0 * 20.0, 2.0 * 20.0 + 8.0);
+  EXPECT_EQ(c.gap_valid_px, c.gap_px);
+  EXPECT_EQ(c.gap_behind_px, 0u);
+  EXPECT_NEAR(c.contact_depth_i_m, 0.5, 1e-9);
+  EXPECT_NEAR(c.contact_depth_j_m, 0.5, 1e-9);
+}
+
+TEST_P(LeafMerging, GapRuleLinksFragmentsWithAnOccluderInTheGap) {
+  // A stalk in front of one leaf cuts it in two: the gap is nearer than the fragments.
+  DepthFrame d = test::flat_depth(1.5);
+  test::paint_depth(d, rect(100, 100, 30, 20), 0.5);
+  test::paint_depth(d, rect(136, 100, 30, 20), 0.5);
+  test::paint_depth(d, rect(130, 80, 6, 60), 0.3);
+  const LeafMergeResult res = merge_leaves(two_leaves(6.0), gap_rule(GetParam()), &d);
+  EXPECT_EQ(res.instances.instances.size(), 1u);
+  EXPECT_EQ(res.links_refused_gap_behind, 0u);
+}
+
+TEST_P(LeafMerging, GapRuleRefusesALinkAcrossBackground) {
+  // Two leaves side by side at the same depth, the ground 1 m behind them visible between: not one leaf.
+  DepthFrame d = test::flat_depth(1.5);
+  test::paint_depth(d, rect(100, 100, 30, 20), 0.5);
+  test::paint_depth(d, rect(136, 100, 30, 20), 0.5);
+  LeafMergeResult res = merge_leaves(two_leaves(6.0), gap_rule(GetParam()), &d);
+  EXPECT_EQ(res.instances.instances.size(), 2u);
+  EXPECT_EQ(res.links_refused_gap_behind, 1u);
+  ASSERT_EQ(res.candidates.size(), 1u);
+  EXPECT_EQ(res.candidates[0].decision, LinkCandidate::Decision::kGapBehind);
+  EXPECT_NEAR(res.candidates[0].gap_median_depth_m, 1.5, 1e-9);
+  // The paper's rule (and ours with the gap rule off) merges them; the depth gate alone does not see it.
+  LeafMergeParams off = gap_rule(GetParam());
+  off.max_gap_depth_step_m = 0.0;
+  res = merge_leaves(two_leaves(6.0), off, &d);
+  EXPECT_EQ(res.instances.instances.size(), 1u);
+  EXPECT_EQ(res.links_refused_gap_behind, 0u);
+  EXPECT_EQ(res.candidates[0].gap_px, 0u);  // not measured
+}
+
+TEST_P(LeafMerging, GapRuleCountsTheFractionBehind) {
+  // The strip's upper 8 of 20 rows show the ground (40 %), the rest the leaf: refused iff the fraction allowed
+  // is below that.
+  DepthFrame d = test::flat_depth(1.5);
+  test::paint_depth(d, rect(100, 100, 30, 20), 0.5);
+  test::paint_depth(d, rect(136, 100, 30, 20), 0.5);
+  test::paint_depth(d, rect(130, 108, 6, 13), 0.5);
+  LeafMergeParams p = gap_rule(GetParam());
+  LeafMergeResult res = merge_leaves(two_leaves(6.0), p, &d);
+  ASSERT_EQ(res.candidates.size(), 1u);
+  const double behind = static_cast<double>(res.candidates[0].gap_behind_px) /
+                        static_cast<double>(res.candidates[0].gap_valid_px);
+  EXPECT_NEAR(behind, 0.4, 0.1);
+  EXPECT_EQ(res.instances.instances.size(), 1u);
+  p.max_gap_behind_fraction = 0.25;
+  res = merge_leaves(two_leaves(6.0), p, &d);
+  EXPECT_EQ(res.instances.instances.size(), 2u);
+  EXPECT_EQ(res.links_refused_gap_behind, 1u);
+}
+
+TEST_P(LeafMerging, GapRuleCountsGapPixelsWithoutDepthAsBehind) {
+  // No valid depth in the gap (nothing within range there, or the sensor's holes): by default not the leaf,
+  // refused; with gap_holes_behind = false only valid pixels count and there are none: no evidence, linked.
+  DepthFrame d = test::flat_depth(0.5);
+  test::paint_depth(d, rect(128, 95, 10, 30), 0.0);
+  LeafMergeParams p = gap_rule(GetParam());
+  LeafMergeResult res = merge_leaves(two_leaves(6.0), p, &d);
+  EXPECT_EQ(res.instances.instances.size(), 2u);
+  EXPECT_EQ(res.links_refused_gap_behind, 1u);
+  ASSERT_EQ(res.candidates.size(), 1u);
+  EXPECT_GT(res.candidates[0].gap_px, 60u);
+  EXPECT_EQ(res.candidates[0].gap_valid_px, 0u);
+  p.gap_holes_behind = false;
+  res = merge_leaves(two_leaves(6.0), p, &d);
+  EXPECT_EQ(res.instances.instances.size(), 1u);
+  EXPECT_EQ(res.links_refused_gap_behind, 0u);
+}
+
+// require_contact_depth: a side with fewer than 5 valid depth pixels within r_i + r_j of the other gives no
+// evidence that the two are one surface: not linked (the default), or linked as in the paper.
+TEST_P(LeafMerging, NoDepthAtTheContactRefusesTheLinkUnlessAllowed) {
+  DepthFrame d = test::flat_depth(0.5);
+  test::paint_depth(d, rect(136, 100, 30, 20), 0.0);  // the right fragment without any return
+  LeafMergeParams p = params(GetParam(), 5.0);
+  p.max_gap_depth_step_m = 0.0;  // the contact rule alone
+  ASSERT_TRUE(p.require_contact_depth);
+  LeafMergeResult res = merge_leaves(two_leaves(6.0), p, &d);
+  EXPECT_EQ(res.instances.instances.size(), 2u);
+  EXPECT_EQ(res.links_refused_no_depth, 1u);
+  ASSERT_EQ(res.candidates.size(), 1u);
+  EXPECT_EQ(res.candidates[0].decision, LinkCandidate::Decision::kNoContactDepth);
+  EXPECT_NEAR(res.candidates[0].contact_depth_i_m, 0.5, 1e-9);
+  EXPECT_EQ(res.candidates[0].contact_depth_j_m, -1.0);
+  p.require_contact_depth = false;
+  res = merge_leaves(two_leaves(6.0), p, &d);
+  EXPECT_EQ(res.instances.instances.size(), 1u);
+  EXPECT_EQ(res.links_refused_no_depth, 0u);
+  // Without a depth frame at all the depth rules cannot apply: the paper's rule.
+  p.require_contact_depth = true;
+  res = merge_leaves(two_leaves(6.0), p);
+  EXPECT_EQ(res.instances.instances.size(), 1u);
+}
+
 INSTANTIATE_TEST_SUITE_P(Methods, LeafMerging, ::testing::Values(OffsetMethod::kCircles, OffsetMethod::kExactOffset),
                          [](const ::testing::TestParamInfo<OffsetMethod>& i) { return std::string(to_string(i.param)); });
 

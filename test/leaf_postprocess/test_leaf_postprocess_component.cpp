@@ -136,7 +136,9 @@ class LeafPostprocessComponentTest : public ::testing::Test {
   }
   void TearDown() override { container_->shutdown(false); }
   /// Pixel radius without the depth gate (the paper): only OverlapCheck reads depth.
-  virtual ParamValues merge_parameters() const { return {{"radius_px", 10.0}, {"max_depth_step_m", 0.0}}; }
+  virtual ParamValues merge_parameters() const {
+    return {{"radius_px", 10.0}, {"max_depth_step_m", 0.0}, {"max_gap_depth_step_m", 0.0}, {"require_contact_depth", false}};
+  }
 
   void publish(const Frame& f, int64_t t, const std::string& depth_encoding = "16UC1", double fx = 600.0) {
     cv::Mat d = f.depth.depth_mm;
@@ -199,10 +201,13 @@ TEST_F(LeafPostprocessComponentTest, BadInputsAreCountedAndTheStagesKeepRunning)
 /// LeafMerge with the metric radius (600 px x 1 cm / 0.6 m = 10 px): it pairs depth and camera info too.
 class LeafPostprocessMetricComponentTest : public LeafPostprocessComponentTest {
  protected:
-  ParamValues merge_parameters() const override { return {{"radius_m", 0.01}, {"max_depth_step_m", 0.0}}; }
+  ParamValues merge_parameters() const override {
+    return {{"radius_m", 0.01}, {"max_depth_step_m", 0.0}, {"max_gap_depth_step_m", 0.0}, {"require_contact_depth", false}};
+  }
 };
 
-/// LeafMerge with its depth gate (the default): it pairs depth too, and the leaf 30 cm behind is never linked.
+/// LeafMerge with its depth rules (the defaults: depth gate, gap rule, depth at the contact): it pairs depth too,
+/// the leaf 30 cm behind is never linked, the near leaf's fragments (their gap at leaf depth) are.
 class LeafPostprocessDepthGateComponentTest : public LeafPostprocessComponentTest {
  protected:
   ParamValues merge_parameters() const override { return {{"radius_px", 10.0}}; }

@@ -1,4 +1,5 @@
-// Mask post-processing (mask_postprocess.hpp): the opening removes specks, small blobs go, the polygon fit
+// Mask post-processing (mask_postprocess.hpp): the opening removes specks (by reconstruction: without cutting a
+// leaf), small blobs go, the polygon fit
 // reaches the requested number of edges, instances without masks use their contours, and bad input.
 #include <gtest/gtest.h>
 
@@ -46,6 +47,33 @@ TEST(LeafMaskPostprocess, OpeningRemovesSpecksAndKeepsTheLeaf) {
   const double ellipse = test::kPi * 30 * 15;
   EXPECT_NEAR(area_px2(region_of(out.contours)), ellipse, 0.06 * ellipse);
   EXPECT_NO_THROW(common::from_msg(common::to_msg(r.instances, std_msgs::msg::Header())));
+}
+
+// Two 20 x 20 px halves of one leaf joined by a neck 1 px wide and 10 px long (a leaf seen edge-on there), and a
+// line 1 px wide, 30 px long apart from it (noise): the plain 3 px opening removes both the line and the neck
+// and so cuts the leaf in two; by reconstruction (the default) a blob is kept whole if any of it survives.
+TEST(LeafMaskPostprocess, OpeningByReconstructionRemovesNoiseButNeverCutsALeaf) {
+  common::Instance in;
+  in.id = 9;
+  in.object_class = common::ObjectClass::kLeaf;
+  in.box = cv::Rect(100, 100, 80, 40);
+  in.mask = cv::Mat::zeros(in.box.size(), CV_8UC1);
+  in.mask(cv::Rect(5, 5, 20, 20)).setTo(255);
+  in.mask(cv::Rect(25, 14, 10, 1)).setTo(255);
+  in.mask(cv::Rect(35, 5, 20, 20)).setTo(255);
+  in.mask(cv::Rect(45, 35, 30, 1)).setTo(255);  // the line, 10 px below the leaf
+  MaskPostprocessParams p;
+  ASSERT_TRUE(p.open_by_reconstruction);
+  ASSERT_EQ(p.open_kernel_px, 3);
+  MaskPostprocessResult r = postprocess_masks(set_of({in}), p);
+  ASSERT_EQ(r.instances.instances.size(), 1u);
+  EXPECT_EQ(r.instances.instances[0].contours.size(), 1u);
+  EXPECT_EQ(cv::countNonZero(r.instances.instances[0].mask), 2 * 400 + 10);  // the leaf, neck included, exactly
+  p.open_by_reconstruction = false;
+  r = postprocess_masks(set_of({in}), p);
+  ASSERT_EQ(r.instances.instances.size(), 1u);
+  EXPECT_EQ(r.instances.instances[0].contours.size(), 2u);                 // cut at the neck
+  EXPECT_LT(cv::countNonZero(r.instances.instances[0].mask), 2 * 400);     // corners rounded too
 }
 
 TEST(LeafMaskPostprocess, BlobsBelowTheMinimumAreDroppedAndCounted) {

@@ -186,6 +186,58 @@ bool touching(const detail::PlacedMask& a, const detail::PlacedMask& b) {
   return false;
 }
 
+cv::Rect grown(const cv::Rect& r, int by) { return cv::Rect(r.x - by, r.y - by, r.width + 2 * by, r.height + 2 * by); }
+
+/// Copies the placed mask's pixels into `canvas` (CV_8UC1 zeros) placed at `at`.
+void paint(const detail::PlacedMask& m, const cv::Rect& at, cv::Mat& canvas) {
+  const cv::Rect src(m.origin, m.mask.size());
+  const cv::Rect both = src & at;
+  if (both.area() <= 0) return;
+  m.mask(both - src.tl()).copyTo(canvas(both - at.tl()));
+}
+
+cv::Mat disc(int radius) {
+  return cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1));
+}
+
+/// The gap the closing would fill between a and b: the pixels of closing(a ∪ b) (disc of radius rc) that are
+/// in neither, within ra of a and within rb of b (OpenCV elliptic discs). Counts them, those with a valid
+/// depth, those farther than `behind_m`, and their median depth into `c`. `z`: scratch.
+void measure_gap(const detail::PlacedMask& a, int ra, const detail::PlacedMask& b, int rb, int rc,
+                 const DepthFrame& depth, double behind_m, double min_m, double max_m, std::vector<double>& z,
+                 LinkCandidate& c) {
+  const cv::Rect image(0, 0, depth.depth_mm.cols, depth.depth_mm.rows);
+  const cv::Rect lens = grown(cv::Rect(a.origin, a.mask.size()), ra) & grown(cv::Rect(b.origin, b.mask.size()), rb) & image;
+  if (lens.area() <= 0) return;
+  const cv::Rect at = grown(lens, std::max({ra, rb, 2 * rc}) + 1);  // every pixel the lens' results depend on
+  cv::Mat ma = cv::Mat::zeros(at.size(), CV_8UC1), mb = cv::Mat::zeros(at.size(), CV_8UC1);
+  paint(a, at, ma);
+  paint(b, at, mb);
+  cv::Mat both = ma | mb, closed, da, db;
+  cv::morphologyEx(both, closed, cv::MORPH_CLOSE, disc(rc));
+  cv::dilate(ma, da, disc(ra));
+  cv::dilate(mb, db, disc(rb));
+  const cv::Rect in = lens - at.tl();
+  z.clear();
+  for (int y = in.y; y < in.y + in.height; ++y) {
+    const uint8_t *cl = closed.ptr<uint8_t>(y), *bo = both.ptr<uint8_t>(y), *pa = da.ptr<uint8_t>(y),
+                  *pb = db.ptr<uint8_t>(y);
+    const uint16_t* d = depth.depth_mm.ptr<uint16_t>(y + at.y);
+    for (int x = in.x; x < in.x + in.width; ++x) {
+      if (cl[x] == 0 || bo[x] != 0 || pa[x] == 0 || pb[x] == 0) continue;
+      ++c.gap_px;
+      const double m = d[x + at.x] * 1e-3;
+      if (d[x + at.x] == 0 || !(m >= min_m && m <= max_m)) continue;
+      z.push_back(m);
+      if (m > behind_m) ++c.gap_behind_px;
+    }
+  }
+  c.gap_valid_px = z.size();
+  if (z.empty()) return;
+  std::nth_element(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(z.size() / 2), z.end());
+  c.gap_median_depth_m = z[z.size() / 2];
+}
+
 }  // namespace
 
 LeafMergeResult merge_leaves(const InstanceSet& in, const LeafMergeParams& p, const DepthFrame* depth) {
@@ -238,8 +290,10 @@ LeafMergeResult merge_leaves(const InstanceSet& in, const LeafMergeParams& p, co
     cover[i] = cell_cover(expanded[i], kCoverCellPx);
   }
 
-  // The depth gate's per-fragment row counts, and the disc of the last reach asked for.
-  std::vector<RowCounts> counts(gate ? n : 0);
+  // The depth rules' per-fragment row counts, and the disc of the last reach asked for.
+  const bool gap_rule = p.max_gap_depth_step_m > 0.0 && depth != nullptr;
+  const bool need_depth = p.require_contact_depth && depth != nullptr;
+  std::vector<RowCounts> counts(gate || gap_rule || need_depth ? n : 0);
   for (std::size_t i = 0; i < counts.size(); ++i) {
     if (leaf[i] && !pixels[i].mask.empty()) counts[i] = row_counts(pixels[i]);
   }
@@ -247,31 +301,55 @@ LeafMergeResult merge_leaves(const InstanceSet& in, const LeafMergeParams& p, co
   int runs_reach = -1;
   std::vector<double> z;  // depth samples, reused
 
+  // Every overlapping pair is decided on its own (a pair already joined through others too: the candidates
+  // and counters describe pairs, not clusters).
   UnionFind uf(n);
+  using Decision = LinkCandidate::Decision;
   for (std::size_t i = 0; i < n; ++i) {
     if (!leaf[i]) continue;
     for (std::size_t j = i + 1; j < n; ++j) {
-      if (!leaf[j] || uf.find(i) == uf.find(j) || !boxes_touch(box[i], box[j])) continue;
+      if (!leaf[j] || !boxes_touch(box[i], box[j])) continue;
       const std::optional<bool> settled = overlap_exceeds(cover[i], cover[j], p.min_overlap_px2);
       if (!(settled ? *settled : area_px2(intersect(expanded[i], expanded[j])) > p.min_overlap_px2)) continue;
-      if (p.keep_touching_apart && !pixels[i].mask.empty() && !pixels[j].mask.empty() && touching(pixels[i], pixels[j])) {
-        ++result.links_refused_touching;
-        continue;
-      }
-      if (gate && !pixels[i].mask.empty() && !pixels[j].mask.empty()) {
+      LinkCandidate c;
+      c.i = i;
+      c.j = j;
+      const bool masks = !pixels[i].mask.empty() && !pixels[j].mask.empty();
+      if (p.keep_touching_apart && masks && touching(pixels[i], pixels[j])) {
+        c.decision = Decision::kTouching;
+      } else if ((gate || gap_rule || need_depth) && masks) {
         const int reach = static_cast<int>(std::ceil(result.radius_px[i] + result.radius_px[j]));
         if (reach != runs_reach) {
           runs = ellipse_runs(reach);
           runs_reach = reach;
         }
-        const double zi = depth_near(pixels[i], counts[j], reach, runs, *depth, p.min_depth_m, p.max_depth_m, z);
-        const double zj = depth_near(pixels[j], counts[i], reach, runs, *depth, p.min_depth_m, p.max_depth_m, z);
-        if (zi > 0.0 && zj > 0.0 && std::abs(zi - zj) > p.max_depth_step_m) {
-          ++result.links_refused_by_depth;
-          continue;
+        c.contact_depth_i_m = depth_near(pixels[i], counts[j], reach, runs, *depth, p.min_depth_m, p.max_depth_m, z);
+        c.contact_depth_j_m = depth_near(pixels[j], counts[i], reach, runs, *depth, p.min_depth_m, p.max_depth_m, z);
+        const double zi = c.contact_depth_i_m, zj = c.contact_depth_j_m;
+        if (need_depth && !(zi > 0.0 && zj > 0.0)) {
+          c.decision = Decision::kNoContactDepth;
+        } else if (gate && zi > 0.0 && zj > 0.0 && std::abs(zi - zj) > p.max_depth_step_m) {
+          c.decision = Decision::kDepthStep;
+        } else if (gap_rule && std::max(zi, zj) > 0.0) {
+          const int ri = static_cast<int>(std::ceil(result.radius_px[i]));
+          const int rj = static_cast<int>(std::ceil(result.radius_px[j]));
+          measure_gap(pixels[i], ri, pixels[j], rj, std::max(ri, rj), *depth, std::max(zi, zj) + p.max_gap_depth_step_m,
+                      p.min_depth_m, p.max_depth_m, z, c);
+          const std::size_t behind = c.gap_behind_px + (p.gap_holes_behind ? c.gap_px - c.gap_valid_px : 0);
+          const std::size_t all = p.gap_holes_behind ? c.gap_px : c.gap_valid_px;
+          if (all >= 5 && static_cast<double>(behind) > p.max_gap_behind_fraction * static_cast<double>(all)) {
+            c.decision = Decision::kGapBehind;
+          }
         }
       }
-      uf.unite(i, j);
+      switch (c.decision) {
+        case Decision::kLinked: uf.unite(i, j); break;
+        case Decision::kTouching: ++result.links_refused_touching; break;
+        case Decision::kDepthStep: ++result.links_refused_by_depth; break;
+        case Decision::kGapBehind: ++result.links_refused_gap_behind; break;
+        case Decision::kNoContactDepth: ++result.links_refused_no_depth; break;
+      }
+      result.candidates.push_back(c);
     }
   }
   std::vector<std::vector<std::size_t>> members(n);

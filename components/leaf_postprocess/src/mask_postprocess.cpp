@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 
@@ -86,7 +88,31 @@ MaskPostprocessResult postprocess_masks(const InstanceSet& in, const MaskPostpro
     cv::Mat m;
     cv::copyMakeBorder(px.mask, m, pad, pad, pad, pad, cv::BORDER_CONSTANT, cv::Scalar(0));
     cv::threshold(m, m, 0, 255, cv::THRESH_BINARY);
-    if (params.open_kernel_px > 1) cv::morphologyEx(m, m, cv::MORPH_OPEN, ellipse(params.open_kernel_px));
+    if (params.open_kernel_px > 1) {
+      cv::Mat opened;
+      cv::morphologyEx(m, opened, cv::MORPH_OPEN, ellipse(params.open_kernel_px));
+      if (params.open_by_reconstruction) {  // the blobs of m that keep a pixel of the opening, whole
+        cv::Mat blobs;
+        const int nb = cv::connectedComponents(m, blobs, 8, CV_32S);
+        std::vector<uint8_t> hit(static_cast<std::size_t>(nb), 0);
+        for (int y = 0; y < m.rows; ++y) {
+          const int32_t* b = blobs.ptr<int32_t>(y);
+          const uint8_t* o = opened.ptr<uint8_t>(y);
+          for (int x = 0; x < m.cols; ++x) {
+            if (o[x] != 0) hit[static_cast<std::size_t>(b[x])] = 1;
+          }
+        }
+        for (int y = 0; y < m.rows; ++y) {
+          const int32_t* b = blobs.ptr<int32_t>(y);
+          uint8_t* d = m.ptr<uint8_t>(y);
+          for (int x = 0; x < m.cols; ++x) {
+            if (d[x] != 0 && hit[static_cast<std::size_t>(b[x])] == 0) d[x] = 0;
+          }
+        }
+      } else {
+        m = opened;
+      }
+    }
     if (params.close_kernel_px > 1) cv::morphologyEx(m, m, cv::MORPH_CLOSE, ellipse(params.close_kernel_px));
     cv::Mat labels, stats, centroids;
     const int n = cv::connectedComponentsWithStats(m, labels, stats, centroids, 8, CV_32S);

@@ -1,14 +1,18 @@
 // corn-oracle-sweep: calibrates the oracle segmenter's error model (oracle.hpp) against the leaf ICP of an
 // evaluation launch file (docs/algorithms/segmentation.md, "Calibration").
-//   corn-oracle-sweep EVAL.yaml [--stride N] [--no-post] [--variant NAME[:key=value,...]] ... [name:=value ...]
+//   corn-oracle-sweep EVAL.yaml [--stride N] [--no-post] [--links CSV] [--variant NAME[:key=value,...]] ...
+//                     [name:=value ...]
 // Reads the simulator's, the segmenter's, the post-processing stages' and the Evaluator's parameters from the
 // launch file exactly as `corn eval` does (name:=value sets its launch arguments), renders the frames the
 // Evaluator would score once (every N-th of them), then for every variant (the launch file's segmenter
-// parameters with the variant's oracle parameters changed) runs the oracle, the leaf post-processing chain
+// parameters with the variant's oracle parameters changed, and its post-processing parameters: keys masks.*,
+// merge.*, overlap.* for MaskPostprocess, LeafMerge, OverlapCheck) runs the oracle, the leaf post-processing chain
 // (mask post-processing -> merge -> overlap check, in-process, on the same frames) and the ICP of the raw and the
 // post-processed instances, and prints one Markdown table row per variant, plus the raw ICP by visible size.
 // The same stages and ICP code as `corn eval`, without the transport: figures agree with a full run within the
 // sampling noise of the error model (different random draws: the stamps are the frames' sim times).
+// --links CSV: every pair of leaf fragments whose expanded contours overlap (LeafMerge's candidates), per variant,
+// with what decided it, its depth measurements and whether the two came from one truth leaf (oracle ids).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -17,11 +21,14 @@
 #include <iostream>
 #include <map>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <type_traits>
 #include <utility>
 #include <variant>
 #include <vector>
+
+#include <opencv2/core.hpp>
 
 #include "cli.hpp"
 #include "cornfusion/evaluation/icp.hpp"
@@ -38,11 +45,13 @@ using namespace cornfusion;
 namespace {
 
 constexpr const char* kUsage =
-    "usage: corn-oracle-sweep EVAL.yaml [--stride N] [--no-post] [--variant NAME[:key=value,...]] ... [name:=value ...]\n"
+    "usage: corn-oracle-sweep EVAL.yaml [--stride N] [--no-post] [--links CSV] [--variant NAME[:key=value,...]] ...\n"
+    "                         [name:=value ...]\n"
     "  Renders the frames the Evaluator of EVAL.yaml scores (every N-th, default 1) and prints the raw and\n"
     "  post-processed leaf ICP of the oracle segmenter for each variant: the launch file's segmenter parameters\n"
-    "  with key=value (oracle parameters) changed. Without --variant: one, 'launch'. name:=value sets launch\n"
-    "  arguments (seed:=2, segmentation_params:=FILE).\n";
+    "  with key=value (oracle parameters) changed, and the post-processing parameters with masks.key=value,\n"
+    "  merge.key=value, overlap.key=value. Without --variant: one, 'launch'. name:=value sets launch arguments\n"
+    "  (seed:=2, segmentation_params:=FILE). --links CSV writes LeafMerge's candidate pairs of every variant.\n";
 
 /// An oracle parameter by name, as a setter from a double.
 using Setter = std::function<void(segmentation::OracleParams&, double)>;
@@ -104,8 +113,43 @@ segmentation::OracleParams oracle_of(const runtime::ParamValues& values) {
 
 struct Variant {
   std::string name;
-  std::vector<std::pair<std::string, double>> changes;
+  std::vector<std::pair<std::string, double>> changes;   ///< oracle parameters
+  std::vector<std::pair<std::string, std::string>> post;  ///< "merge.radius_px" -> "4"
 };
+
+bool is_post_key(const std::string& key) {
+  return key.rfind("masks.", 0) == 0 || key.rfind("merge.", 0) == 0 || key.rfind("overlap.", 0) == 0;
+}
+
+/// `values` with the variant's `prefix` keys set (typed by P's declaration).
+/// @throws tools::UsageError for an undeclared key or a value of the wrong type.
+template <typename P>
+runtime::ParamValues with_changes(runtime::ParamValues values, const std::string& prefix,
+                                  const std::vector<std::pair<std::string, std::string>>& post) {
+  const runtime::ParamBinder<P> binder;
+  for (const auto& [key, text] : post) {
+    if (key.rfind(prefix, 0) != 0) continue;
+    const std::string name = key.substr(prefix.size());
+    const runtime::ParamDescriptor* d = binder.schema().find(name);
+    if (d == nullptr) throw tools::UsageError("variant: no parameter '" + key + "'");
+    runtime::ParamValue v;
+    try {
+      switch (d->type) {
+        case runtime::ParamType::kBool: v = (text == "true" || text == "1"); break;
+        case runtime::ParamType::kInt: v = static_cast<int64_t>(std::stoll(text)); break;
+        case runtime::ParamType::kDouble: v = std::stod(text); break;
+        case runtime::ParamType::kString: v = text; break;
+        default: throw tools::UsageError("variant: '" + key + "' is a list");
+      }
+    } catch (const std::logic_error&) {
+      throw tools::UsageError("variant: '" + key + "=" + text + "' has the wrong type");
+    }
+    values.erase(std::remove_if(values.begin(), values.end(), [&](const auto& kv) { return kv.first == name; }),
+                 values.end());
+    values.emplace_back(name, v);
+  }
+  return values;
+}
 
 Variant parse_variant(const std::string& text) {
   Variant v;
@@ -118,6 +162,10 @@ Variant parse_variant(const std::string& text) {
     const auto eq = item.find('=');
     if (eq == std::string::npos) throw tools::UsageError("variant '" + v.name + "': '" + item + "' is not key=value");
     const std::string key = item.substr(0, eq);
+    if (is_post_key(key)) {
+      v.post.emplace_back(key, item.substr(eq + 1));
+      continue;
+    }
     if (setters().count(key) == 0) throw tools::UsageError("variant '" + v.name + "': no oracle parameter '" + key + "'");
     try {
       v.changes.emplace_back(key, std::stod(item.substr(eq + 1)));
@@ -142,15 +190,40 @@ std::string pct(std::size_t complete, std::size_t counted) {
   return buf;
 }
 
+/// One CSV row per LeafMerge candidate pair of a frame (the header is written by run()).
+void write_links(std::FILE* out, const std::string& variant, int64_t stamp_ns, const common::InstanceSet& in,
+                 const leaf_postprocess::LeafMergeResult& r) {
+  using D = leaf_postprocess::LinkCandidate::Decision;
+  auto area = [&](std::size_t k) {
+    const common::Instance& x = in.instances[k];
+    return x.mask.empty() ? 0 : cv::countNonZero(x.mask);
+  };
+  for (const auto& c : r.candidates) {
+    const common::Instance &a = in.instances[c.i], &b = in.instances[c.j];
+    const char* decision = c.decision == D::kLinked      ? "linked"
+                           : c.decision == D::kTouching  ? "touching"
+                           : c.decision == D::kDepthStep ? "depth_step"
+                           : c.decision == D::kNoContactDepth ? "no_contact_depth"
+                                                         : "gap_behind";
+    std::fprintf(out, "%s,%lld,%u,%u,%d,%d,%d,%.2f,%.2f,%s,%.4f,%.4f,%zu,%zu,%zu,%.4f\n", variant.c_str(),
+                 static_cast<long long>(stamp_ns), a.id, b.id, a.id / 256 == b.id / 256 ? 1 : 0, area(c.i), area(c.j),
+                 r.radius_px[c.i], r.radius_px[c.j], decision, c.contact_depth_i_m, c.contact_depth_j_m, c.gap_px,
+                 c.gap_valid_px, c.gap_behind_px, c.gap_median_depth_m);
+  }
+}
+
 int run(tools::Args& args) {
   std::string file;
   std::vector<std::string> overrides;
   std::vector<Variant> variants;
   int64_t stride = 1;
   bool post = true;
+  std::string links_file;
   while (!args.done()) {
     const std::string w = args.next();
-    if (w == "--stride") {
+    if (w == "--links") {
+      links_file = args.value(w);
+    } else if (w == "--stride") {
       stride = args.integer(w, 1, 1000);
     } else if (w == "--no-post") {
       post = false;
@@ -167,7 +240,7 @@ int run(tools::Args& args) {
     }
   }
   if (file.empty()) throw tools::UsageError("no launch file");
-  if (variants.empty()) variants.push_back({"launch", {}});
+  if (variants.empty()) variants.push_back({"launch", {}, {}});
 
   tools::load_components();
   const auto launch = tools::load_launch(file, overrides);
@@ -192,15 +265,21 @@ int run(tools::Args& args) {
   const bool subject_only = get<bool>(*eval_values, "icp_subject_only", false);
   const std::string group_by = get<std::string>(*eval_values, "group_by", "auto");
 
-  leaf_postprocess::MaskPostprocessParams mpp;
-  leaf_postprocess::LeafMergeParams lmp;
-  leaf_postprocess::OverlapCheckParams ocp;
-  if (const auto* v = parameters_of(*launch, "cornfusion::leaf_postprocess::MaskPostprocess"))
-    mpp = runtime::ParamBinder<leaf_postprocess::MaskPostprocessParams>().build(*v);
-  if (const auto* v = parameters_of(*launch, "cornfusion::leaf_postprocess::LeafMerge"))
-    lmp = runtime::ParamBinder<leaf_postprocess::LeafMergeParams>().build(*v);
-  if (const auto* v = parameters_of(*launch, "cornfusion::leaf_postprocess::OverlapCheck"))
-    ocp = runtime::ParamBinder<leaf_postprocess::OverlapCheckParams>().build(*v);
+  runtime::ParamValues mask_values, merge_values, overlap_values;
+  if (const auto* v = parameters_of(*launch, "cornfusion::leaf_postprocess::MaskPostprocess")) mask_values = *v;
+  if (const auto* v = parameters_of(*launch, "cornfusion::leaf_postprocess::LeafMerge")) merge_values = *v;
+  if (const auto* v = parameters_of(*launch, "cornfusion::leaf_postprocess::OverlapCheck")) overlap_values = *v;
+  std::FILE* links = nullptr;
+  if (!links_file.empty()) {
+    links = std::fopen(links_file.c_str(), "w");
+    if (links == nullptr) {
+      std::cerr << links_file << ": cannot write\n";
+      return tools::kExitUsage;
+    }
+    std::fprintf(links,
+                 "variant,stamp_ns,id_i,id_j,same_leaf,area_i_px,area_j_px,radius_i_px,radius_j_px,decision,"
+                 "contact_depth_i_m,contact_depth_j_m,gap_px,gap_valid_px,gap_behind_px,gap_median_depth_m\n");
+  }
 
   // The frames the Evaluator scores (every stride-th).
   const auto t0 = std::chrono::steady_clock::now();
@@ -233,13 +312,20 @@ int run(tools::Args& args) {
 
   const std::vector<int> size_bins = {300, 400, 600, 1000, 2000, 5000, 1 << 30};
   std::cout << "| variant | raw ICP % | post ICP % | raw min-max by group | post min-max by group | leaf-frames |"
-               " raw by visible px 300/400/600/1k/2k/5k+ | after masks / merge % | s |\n"
-               "|---|---:|---:|---|---|---:|---|---|---:|\n";
+               " raw by visible px 300/400/600/1k/2k/5k+ | after masks / merge % | post lost: coverage / IoU, gained | s |\n"
+               "|---|---:|---:|---|---|---:|---|---|---|---:|\n";
   for (const Variant& v : variants) {
     const auto v0 = std::chrono::steady_clock::now();
     segmentation::OracleParams op = base;
     for (const auto& [key, value] : v.changes) setters().at(key)(op, value);
+    const auto mpp = runtime::ParamBinder<leaf_postprocess::MaskPostprocessParams>().build(
+        with_changes<leaf_postprocess::MaskPostprocessParams>(mask_values, "masks.", v.post));
+    const auto lmp = runtime::ParamBinder<leaf_postprocess::LeafMergeParams>().build(
+        with_changes<leaf_postprocess::LeafMergeParams>(merge_values, "merge.", v.post));
+    const auto ocp = runtime::ParamBinder<leaf_postprocess::OverlapCheckParams>().build(
+        with_changes<leaf_postprocess::OverlapCheckParams>(overlap_values, "overlap.", v.post));
     evaluation::IcpTally raw, pst, after_masks, after_merge;  // the post-processing chain stage by stage
+    std::size_t lost_coverage = 0, lost_iou = 0, gained = 0;  // leaf-frames complete raw / post only
     std::vector<std::pair<std::size_t, std::size_t>> by_size(size_bins.size() - 1);
     for (const Frame& f : frames) {
       const segmentation::OracleResult r = segmentation::oracle_segment(f.ids, f.cls, f.rgb, op, seed, f.stamp_ns);
@@ -275,8 +361,17 @@ int run(tools::Args& args) {
         after_masks.add(score(m.instances), f.group);
         const auto g = leaf_postprocess::merge_leaves(m.instances, lmp, &d);
         after_merge.add(score(g.instances), f.group);
+        if (links != nullptr) write_links(links, v.name, f.stamp_ns, m.instances, g);
         const auto c = leaf_postprocess::check_overlap(g.instances, d, ocp);
-        pst.add(score(c.instances), f.group);
+        const auto checked = score(c.instances);
+        pst.add(checked, f.group);
+        for (std::size_t k = 0; k < leaves.size() && k < checked.size(); ++k) {  // both in truth id order
+          if (leaves[k].complete && !checked[k].complete) {
+            ++(checked[k].best_coverage < icp.min_coverage ? lost_coverage : lost_iou);
+          } else if (!leaves[k].complete && checked[k].complete) {
+            ++gained;
+          }
+        }
       }
     }
     auto range = [](const evaluation::IcpTally& t) {
@@ -300,7 +395,8 @@ int run(tools::Args& args) {
       os << value;
       name += (name == v.name ? " (" : ", ") + key + "=" + os.str();
     }
-    if (!v.changes.empty()) name += ")";
+    for (const auto& [key, value] : v.post) name += (name == v.name ? " (" : ", ") + key + "=" + value;
+    if (name != v.name) name += ")";
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - v0).count();
     std::cout << "| " << name << " | " << pct(raw.complete(), raw.counted()) << " | "
               << (post ? pct(pst.complete(), pst.counted()) : "–") << " | " << range(raw) << " | "
@@ -308,8 +404,12 @@ int run(tools::Args& args) {
               << (post ? pct(after_masks.complete(), after_masks.counted()) + " / " +
                              pct(after_merge.complete(), after_merge.counted())
                        : "–")
+              << " | "
+              << (post ? std::to_string(lost_coverage) + " / " + std::to_string(lost_iou) + ", " + std::to_string(gained)
+                       : "–")
               << " | " << static_cast<int>(s) << " |" << std::endl;
   }
+  if (links != nullptr) std::fclose(links);
   return tools::kExitOk;
 }
 

@@ -2,14 +2,17 @@
 //
 // Every leaf instance (a fragment) is expanded by r (region.hpp: the paper's circles or the exact
 // offset). Two fragments whose expanded regions overlap (intersection area > min_overlap_px2) are
-// linked — unless max_depth_step_m > 0 and the depth says otherwise: where the two fragments come close
-// (each one's pixels within r_i + r_j of the other), the median depths of the two sides must differ by at
-// most max_depth_step_m (a leaf's two fragments are continuous in depth across the gap; a leaf and the one
-// in front of or behind it are not, and without the gate every touching leaf of a dense canopy chains into
-// one blob). Sides with fewer than 5 valid depth pixels give no evidence: linked, as in the paper. With
-// keep_touching_apart, two fragments whose own pixels already touch (8-neighbours) or overlap are not linked
-// either: the expansion bridges gaps, it does not undo a boundary the segmenter drew between two instances
-// (neighbouring leaves meeting at the stalk, one leaf lying on another). The
+// linked unless one of our refusals applies (docs/algorithms/leaf_postprocess.md, "Clustering"):
+//   keep_touching_apart    their own pixels touch (8-neighbours) or overlap: a boundary the segmenter drew;
+// and with a depth frame:
+//   require_contact_depth  a side has fewer than 5 valid depth pixels within r_i + r_j of the other (no evidence);
+//   max_depth_step_m       the median depths z_i, z_j of those pixels differ by more (a leaf in front of another);
+//   max_gap_depth_step_m   the gap the closing would fill (pixels of closing(P_i ∪ P_j, max r) in neither, within
+//                          r_i of P_i and r_j of P_j) lies farther than max(z_i, z_j) + the step, or (with
+//                          gap_holes_behind) has no valid depth, in more than max_gap_behind_fraction of its
+//                          pixels (>= 5 of them): background between two leaves, not the leaf seen edge-on nor
+//                          an occluder in front of it.
+// Every overlapping pair is decided on its own and listed in LeafMergeResult::candidates. The
 // connected components (union-find) are the merged leaves. The outline of a merged leaf:
 //   closing   fragments ∪ shrink(⋃ expand(fragment_i, r_c), r_c): gaps narrower than 2 r_c are filled,
 //             the outline is not inflated (default; r_c = the largest radius of the cluster)
@@ -47,7 +50,7 @@ inline constexpr uint8_t kMaxFragmentLabel = 254;
 struct LeafMergeParams {
   std::string method = "exact_offset";  ///< "circles" (paper) | "exact_offset" (Minkowski sum)
   std::string outline = "closing";      ///< "closing" | "inflated" (paper Fig. 4)
-  double radius_px = 8.0;               ///< expansion distance [px]
+  double radius_px = 4.0;               ///< expansion distance [px]
   double radius_m = 0.0;                ///< > 0: metric expansion distance [m] (needs depth)
   double min_radius_px = 1.0;           ///< metric radius clamp [px]
   double max_radius_px = 60.0;
@@ -59,6 +62,10 @@ struct LeafMergeParams {
   double min_overlap_px2 = 0.0;         ///< expanded regions overlap if their intersection is larger [px^2]
   double max_depth_step_m = 0.05;       ///< > 0: no link across a larger depth step at the contact (0 = the paper)
   bool keep_touching_apart = true;      ///< no link between fragments whose pixels touch (false = the paper)
+  double max_gap_depth_step_m = 0.05;   ///< > 0: no link where the gap to be bridged lies farther behind [m]
+  double max_gap_behind_fraction = 0.3; ///< ... in more than this fraction of its pixels
+  bool gap_holes_behind = true;         ///< gap pixels without a valid depth count as behind
+  bool require_contact_depth = true;    ///< no link unless both sides have depth at the contact
   int queue_size = 30;                  ///< component: messages per input awaiting partners (stamp pairing)
 
   template <typename B>
@@ -96,14 +103,38 @@ struct LeafMergeParams {
         .range(0.0, 10.0);
     p.field("keep_touching_apart", &P::keep_touching_apart,
             "no link between fragments whose own pixels touch or overlap (a boundary the segmenter drew); false = the paper");
+    p.field("max_gap_depth_step_m", &P::max_gap_depth_step_m,
+            "no link where the gap the closing would fill lies farther than this behind both fragments' contact depths [m] "
+            "(background between two leaves; needs depth; 0 = off)")
+        .range(0.0, 10.0);
+    p.field("max_gap_behind_fraction", &P::max_gap_behind_fraction,
+            "... in more than this fraction of the gap's valid depth pixels (of all its pixels with gap_holes_behind)")
+        .range(0.0, 1.0);
+    p.field("gap_holes_behind", &P::gap_holes_behind,
+            "the gap rule counts gap pixels without a valid depth as behind (and divides by all gap pixels)");
+    p.field("require_contact_depth", &P::require_contact_depth,
+            "no link unless both fragments have >= 5 valid depth pixels near their contact (needs depth; false = linked without evidence)");
     p.field("queue_size", &P::queue_size,
-            "depth-paired mode (metric radius or depth gate): messages per input kept while waiting for the other inputs of the same stamp")
+            "depth-paired mode (metric radius or a depth rule on): messages per input kept while waiting for the other inputs of the same stamp")
         .range(1, 1000);
   }
 };
 
 /// @throws std::invalid_argument naming the field.
 void validate(const LeafMergeParams& params);
+
+/// One pair of leaf fragments whose expanded contours overlap, and what decided it.
+struct LinkCandidate {
+  enum class Decision { kLinked, kTouching, kNoContactDepth, kDepthStep, kGapBehind };
+  std::size_t i = 0, j = 0;            ///< input indices, i < j
+  Decision decision = Decision::kLinked;
+  double contact_depth_i_m = -1.0;     ///< median depth of i's pixels near j (-1: not measured / < 5 samples)
+  double contact_depth_j_m = -1.0;
+  std::size_t gap_px = 0;              ///< gap pixels (measured with depth only)
+  std::size_t gap_valid_px = 0;        ///< ... with a valid depth
+  std::size_t gap_behind_px = 0;       ///< ... farther than max_gap_depth_step_m behind both contact depths
+  double gap_median_depth_m = -1.0;    ///< median valid gap depth (-1: none)
+};
 
 struct LeafMergeResult {
   InstanceSet instances;  ///< input order; a merged leaf at the place of its first fragment
@@ -113,6 +144,9 @@ struct LeafMergeResult {
   std::size_t spacing_widened = 0;             ///< circles: contours whose spacing max_circles widened
   std::size_t links_refused_by_depth = 0;      ///< overlapping pairs not linked: a depth step at their contact
   std::size_t links_refused_touching = 0;      ///< overlapping pairs not linked: their own pixels touch
+  std::size_t links_refused_gap_behind = 0;    ///< overlapping pairs not linked: the gap lies behind them
+  std::size_t links_refused_no_depth = 0;      ///< overlapping pairs not linked: no depth at their contact
+  std::vector<LinkCandidate> candidates;       ///< every pair of leaf fragments whose expansions overlap
   std::vector<double> radius_px;               ///< per input instance (0 for non-leaves)
 };
 

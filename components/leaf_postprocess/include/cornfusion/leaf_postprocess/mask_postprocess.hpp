@@ -1,5 +1,6 @@
 // Mask post-processing (paper 2.2, DESIGN §5 step 4): per instance, an opening (erode, then dilate)
-// against specks and an optional closing against pin holes, blobs below a pixel count dropped, the
+// against specks — by default by reconstruction: each 8-connected blob is kept whole if any of it survives
+// the opening, so a leaf is never cut where it narrows — and an optional closing against pin holes, blobs below a pixel count dropped, the
 // outer contours traced, and each fitted with a polygon of at most `polygon_edges` edges.
 //
 // Contours trace the centres of the mask's boundary pixels (OpenCV findContours), so a polygon lies
@@ -19,6 +20,7 @@ using common::InstanceSet;
 
 struct MaskPostprocessParams {
   int open_kernel_px = 3;       ///< opening: elliptic kernel diameter [px]; 0 or 1 = no opening
+  bool open_by_reconstruction = true;  ///< the opening selects whole blobs (never cuts one); false = plain opening
   int close_kernel_px = 0;      ///< closing after the opening [px]; 0 or 1 = none
   int min_blob_px = 20;         ///< blobs (8-connected) with fewer pixels are dropped [px]
   int polygon_edges = 24;       ///< at most this many polygon edges per contour; 0 = no fit (raw contour)
@@ -29,6 +31,9 @@ struct MaskPostprocessParams {
     using P = MaskPostprocessParams;
     p.field("open_kernel_px", &P::open_kernel_px, "opening (erode, then dilate) kernel diameter [px]; 0/1 = off")
         .range(0, 63);
+    p.field("open_by_reconstruction", &P::open_by_reconstruction,
+            "opening by reconstruction: a blob is kept whole where any of it survives the opening (specks go, a leaf is "
+            "never cut at a narrow part); false = the plain opening");
     p.field("close_kernel_px", &P::close_kernel_px, "closing (dilate, then erode) kernel diameter [px]; 0/1 = off")
         .range(0, 63);
     p.field("min_blob_px", &P::min_blob_px, "drop 8-connected blobs with fewer pixels [px]").range(0, 1000000);
