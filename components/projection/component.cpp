@@ -14,7 +14,10 @@
 //   bad_intrinsics, malformed_instances_<code>, instance_mismatch -> an ObjectPointsArray without objects;
 //   frame_incomplete / frame_late_part / frame_duplicate_part (stamp joiner), bad_transform (a /tf_static entry
 //   that is not a rigid transform). Also: tf_static_transforms (entries taken), lidar_behind_camera,
-//   lidar_outside_fov, lidar_points_occluded, *_points_dropped_by_clustering, frames_in / frames_out,
+//   lidar_outside_fov, lidar_points_occluded, lidar_points_on_gap_fill (lidar_drop_on_gap_fill),
+//   lidar_points_off_depth_cluster / lidar_points_without_depth_cluster (the depth gate: outside the Z_C range of the
+//   object's kept depth points / the object has no kept depth cluster), *_points_dropped_by_clustering, frames_in /
+//   frames_out,
 //   objects_depth_unmeasured / depth_points_dropped_unmeasured (an object with valid depth on less than
 //   min_depth_coverage of its contour interior: its depth points are dropped, its LiDAR points counted as on depth
 //   holes, not as clustered away).
@@ -181,8 +184,12 @@ class ContourScreening : public runtime::Component {
       m.lidar_points(common::make_xyz_cloud(ch, o.lidar_points_m));
       m.depth_points(common::make_xyz_cloud(ch, o.depth_points_m));
       count("lidar_points_occluded", o.lidar_occluded);
-      count("lidar_points_dropped_by_clustering", o.lidar_inside - o.lidar_occluded - o.lidar_points_m.size() -
-                                                     (p_.lidar_keep_on_depth_hole ? 0 : o.lidar_on_depth_hole));
+      count("lidar_points_on_gap_fill", o.lidar_on_gap_fill);
+      count("lidar_points_off_depth_cluster", o.lidar_off_depth);
+      count("lidar_points_without_depth_cluster", o.lidar_without_depth);
+      count("lidar_points_dropped_by_clustering",
+            o.lidar_inside - o.lidar_occluded - o.lidar_on_gap_fill - o.lidar_off_depth - o.lidar_without_depth -
+                o.lidar_points_m.size() - (p_.lidar_keep_on_depth_hole ? 0 : o.lidar_on_depth_hole));
       if (o.depth_unmeasured) {
         count("objects_depth_unmeasured");
         count("depth_points_dropped_unmeasured", o.depth_inside);

@@ -534,6 +534,7 @@ TEST(Screening, OcclusionCheckDropsLidarPointsTheCameraDoesNotSeeThere) {
   const auto lidar = cp::project_points(pts, Eigen::Isometry3d::Identity(), s.cam);
   cp::ScreeningParams p;
   p.cluster = false;
+  p.lidar_depth_gate_m = 0.0;  // the occlusion check alone (the depth gate would drop all: they are 2 m off the leaf)
   auto o = cp::screen(lidar, s.depth, rays, s.instances, p).objects.at(0);
   EXPECT_EQ(o.lidar_inside, 4u);
   EXPECT_EQ(o.lidar_occluded, 2u);
@@ -546,7 +547,7 @@ TEST(Screening, OcclusionCheckDropsLidarPointsTheCameraDoesNotSeeThere) {
   p.lidar_occlusion_gate_m = 2.5;  // a gate wider than the 2 m disagreement
   p.lidar_keep_on_depth_hole = false;
   EXPECT_EQ(cp::screen(lidar, s.depth, rays, s.instances, p).objects.at(0).lidar_points_m.size(), 2u);
-  // Without valid depth the check cannot be made: every point in the contour stays.
+  // Without valid depth the check cannot be made: every point in the contour stays (the depth gate neither).
   p = {};
   p.cluster = false;
   s.depth.setTo(0);
@@ -631,6 +632,8 @@ TEST(Screening, ObjectTheDepthCameraDidNotMeasureGetsNoPointsFromBeyondItsEdge) 
   // Without the coverage rule (min_depth_coverage 0): the wall strip is what the leaf gets, from both sensors.
   cp::ScreeningParams off;
   off.min_depth_coverage = 0.0;
+  off.lidar_depth_gate_m = 0.0;  // the rules before this one
+  off.lidar_min_points = 1;
   const auto before = cp::screen(lidar, s.depth, rays, s.instances, off).objects.at(0);
   EXPECT_FALSE(before.depth_unmeasured);
   EXPECT_EQ(before.depth_interior_pixels, 0u);  // not computed with the rule off
@@ -687,6 +690,178 @@ TEST(Screening, ObjectTheDepthCameraDidNotMeasureGetsNoPointsFromBeyondItsEdge) 
   cp::ScreeningParams bad;
   bad.min_depth_coverage = 1.5;
   EXPECT_EQ(code_of([&] { cp::screen({}, s.depth, rays, s.instances, bad); }), ProjectionErrorCode::kBadParameter);
+}
+
+/// LiDAR points at pixels (u, v) on a surface `z_m` away (on the rays of those pixels: the camera frame's T = I).
+std::vector<Eigen::Vector3f> on_rays(const cp::CameraModel& cam, const std::vector<std::pair<int, int>>& px, float z_m) {
+  std::vector<Eigen::Vector3f> pts;
+  for (const auto& [u, v] : px) {
+    const Eigen::Vector2d xn = cp::undistort(cam, {u, v});
+    pts.emplace_back(z_m * static_cast<float>(xn.x()), z_m * static_cast<float>(xn.y()), z_m);
+  }
+  return pts;
+}
+
+/// The field's failure (docs/results.md, "Ranging — field row"): a merged leaf at 1 m of three fragments — a bar
+/// (v 200..250) and two columns on it (u 200..239, 261..300; v 150..199) — whose outline, the closing, is the whole
+/// square: the notch between the columns (u 240..260, v 150..199) is gap fill, and the wall 3 m behind shows
+/// through it. There both sensors see the wall and agree, so the occlusion check keeps the LiDAR points on it.
+struct GapFilledLeaf {
+  Scene s;
+  std::vector<Eigen::Vector3f> leaf_run, leaf_pair, strays;
+  GapFilledLeaf() {
+    s.depth.setTo(3000);
+    s.depth(cv::Rect(200, 200, 101, 51)).setTo(1000);
+    s.depth(cv::Rect(200, 150, 40, 50)).setTo(1000);
+    s.depth(cv::Rect(261, 150, 40, 50)).setTo(1000);
+    cc::Instance& leaf = s.instances.instances[0];
+    leaf.fragment_ids = {7, 8, 9};
+    leaf.box = cv::Rect(200, 150, 101, 101);
+    leaf.mask = cv::Mat(101, 101, CV_8UC1, cv::Scalar(1));  // the bar: fragment 7
+    leaf.mask(cv::Rect(0, 0, 40, 50)).setTo(2);
+    leaf.mask(cv::Rect(61, 0, 40, 50)).setTo(3);
+    leaf.mask(cv::Rect(40, 0, 21, 50)).setTo(255);  // the filled gap
+    // Its own LiDAR points: a run of 4 on the bar (ring at v 230; 4 px = 8 mm apart at 1 m) and a pair on the left
+    // column (ring at v 170, 15 cm above: another cluster). 5 strays on the wall in the notch (2.4 cm apart at 3 m).
+    leaf_run = on_rays(s.cam, {{272, 230}, {276, 230}, {280, 230}, {284, 230}}, 1.0f);
+    leaf_pair = on_rays(s.cam, {{210, 170}, {214, 170}}, 1.0f);
+    strays = on_rays(s.cam, {{242, 160}, {246, 160}, {250, 160}, {254, 160}, {258, 160}}, 3.0f);
+  }
+  cp::ImagePoints lidar() const {
+    std::vector<Eigen::Vector3f> all = leaf_run;
+    all.insert(all.end(), leaf_pair.begin(), leaf_pair.end());
+    all.insert(all.end(), strays.begin(), strays.end());
+    return cp::project_points(all, Eigen::Isometry3d::Identity(), s.cam);
+  }
+};
+
+TEST(Screening, DepthGateDropsBackgroundPointsInTheGapFillAndKeepsTheLeafsOwn) {
+  const GapFilledLeaf g;
+  const cp::DepthRays rays(g.s.cam);
+  const auto lidar = g.lidar();
+  ASSERT_EQ(lidar.pixels_px.size(), 11u);
+  // Before the rule (gate off, minimum 1): all 11 pass the occlusion check, and the strays are the largest cluster:
+  // the leaf would be ranged 3 m away.
+  cp::ScreeningParams before;
+  before.lidar_depth_gate_m = 0.0;
+  before.lidar_min_points = 1;
+  const auto b = cp::screen(lidar, g.s.depth, rays, g.s.instances, before).objects.at(0);
+  EXPECT_EQ(b.lidar_inside, 11u);
+  EXPECT_EQ(b.lidar_occluded, 0u);
+  EXPECT_EQ(b.lidar_clusters, 3u);
+  ASSERT_EQ(b.lidar_points_m.size(), 5u);
+  for (const auto& q : b.lidar_points_m) EXPECT_NEAR(q.z(), 3.0f, 1e-6f);
+  // The depth's main cluster is the leaf (the U at 1 m: 51 x 26 + 2 x 20 x 25 grid pixels), the notch's wall another.
+  EXPECT_EQ(b.depth_clusters, 2u);
+  ASSERT_EQ(b.depth_points_m.size(), 51u * 26u + 2u * 20u * 25u);
+
+  // Defaults: the strays lie 2 m outside the kept depth's Z_C range (1 m; gate 5 cm) and go; of the leaf's own
+  // clusters the run on the bar is the main one (the largest).
+  const auto d = cp::screen(lidar, g.s.depth, rays, g.s.instances, cp::ScreeningParams{}).objects.at(0);
+  EXPECT_EQ(d.lidar_off_depth, 5u);
+  EXPECT_EQ(d.lidar_without_depth, 0u);
+  EXPECT_EQ(d.lidar_clusters, 2u);
+  ASSERT_EQ(d.lidar_points_m.size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_NEAR((d.lidar_points_m[i] - g.leaf_run[i]).norm(), 0.0f, 1e-5f);
+  EXPECT_EQ(d.lidar_source_index, (std::vector<uint32_t>{0, 1, 2, 3}));
+
+  // The gate widens the kept depth's Z_C range (here exactly 1 m) by 5 cm: a point 4 cm behind the leaf stays, one
+  // 6 cm behind goes, one 6 cm in front too (lidar_min_points 1: a single point may be a main cluster).
+  cp::ScreeningParams raw;
+  raw.lidar_min_points = 1;
+  const auto behind = [&](float dz) {
+    auto pts = on_rays(g.s.cam, {{280, 240}}, 1.0f + dz);
+    return cp::screen(cp::project_points(pts, Eigen::Isometry3d::Identity(), g.s.cam), g.s.depth, rays,
+                      g.s.instances, raw).objects.at(0).lidar_points_m.size();
+  };
+  EXPECT_EQ(behind(0.04f), 1u);
+  EXPECT_EQ(behind(0.06f), 0u);
+  EXPECT_EQ(behind(-0.06f), 0u);
+
+  // The gap-fill rule alone (gate off, minimum 1) drops the strays too: they lie on label 255.
+  cp::ScreeningParams gap = before;
+  gap.lidar_drop_on_gap_fill = true;
+  const auto f = cp::screen(lidar, g.s.depth, rays, g.s.instances, gap).objects.at(0);
+  EXPECT_EQ(f.lidar_on_gap_fill, 5u);
+  ASSERT_EQ(f.lidar_points_m.size(), 4u);
+  for (const auto& q : f.lidar_points_m) EXPECT_NEAR(q.z(), 1.0f, 1e-6f);
+  // ... but only on a merged leaf's label mask: without fragment_ids the mask is a plain one (255 = inside).
+  auto plain = g.s.instances;
+  plain.instances[0].fragment_ids.clear();
+  EXPECT_EQ(cp::screen(lidar, g.s.depth, rays, plain, gap).objects.at(0).lidar_on_gap_fill, 0u);
+
+  // Validated.
+  cp::ScreeningParams bad;
+  bad.lidar_depth_gate_m = -0.1;
+  EXPECT_EQ(code_of([&] { cp::screen({}, g.s.depth, rays, g.s.instances, bad); }), ProjectionErrorCode::kBadParameter);
+}
+
+// A small far leaf whose depth is mostly holes: its contour (u 400..409, v 100..109, too small for the coverage rule
+// to judge) holds valid depth only on a rim column of the wall behind (u 408: 5 grid pixels, fewer than
+// depth_min_points), and 3 LiDAR points on that wall which the occlusion check passes.
+TEST(Screening, ObjectWithoutDepthClusterGetsNoLidarPoints) {
+  Scene s;
+  cc::Instance small;
+  small.id = 9;
+  small.object_class = cc::ObjectClass::kLeaf;
+  small.contours = {{{400, 100}, {409, 100}, {409, 109}, {400, 109}}};
+  s.instances.instances = {small};
+  s.depth(cv::Rect(400, 100, 10, 10)).setTo(0);
+  s.depth(cv::Rect(408, 100, 1, 10)).setTo(3000);
+  const auto lidar = cp::project_points(on_rays(s.cam, {{408, 101}, {408, 104}, {408, 107}}, 3.0f),
+                                        Eigen::Isometry3d::Identity(), s.cam);
+  const cp::DepthRays rays(s.cam);
+  const auto o = cp::screen(lidar, s.depth, rays, s.instances, cp::ScreeningParams{}).objects.at(0);
+  EXPECT_FALSE(o.depth_unmeasured);
+  EXPECT_EQ(o.depth_interior_pixels, 9u);  // 3 x 3 grid pixels, fewer than depth_min_points: not judged
+  EXPECT_EQ(o.depth_inside, 5u);
+  EXPECT_TRUE(o.depth_points_m.empty());  // 5 < depth_min_points
+  EXPECT_EQ(o.lidar_inside, 3u);
+  EXPECT_EQ(o.lidar_occluded, 0u);
+  EXPECT_EQ(o.lidar_without_depth, 3u);
+  EXPECT_TRUE(o.lidar_points_m.empty());
+  // Before the rule (gate off) the 3 wall points were the object; lidar_keep_without_depth_cluster keeps them too.
+  cp::ScreeningParams off;
+  off.lidar_depth_gate_m = 0.0;
+  EXPECT_EQ(cp::screen(lidar, s.depth, rays, s.instances, off).objects.at(0).lidar_points_m.size(), 3u);
+  cp::ScreeningParams keep;
+  keep.lidar_keep_without_depth_cluster = true;
+  const auto k = cp::screen(lidar, s.depth, rays, s.instances, keep).objects.at(0);
+  EXPECT_EQ(k.lidar_without_depth, 0u);
+  EXPECT_EQ(k.lidar_points_m.size(), 3u);
+  // A frame without valid depth (a failed camera): no gate, the LiDAR measures alone.
+  s.depth.setTo(0);
+  EXPECT_EQ(cp::screen(lidar, s.depth, rays, s.instances, cp::ScreeningParams{}).objects.at(0).lidar_points_m.size(), 3u);
+  EXPECT_EQ(cp::screen(lidar, cv::Mat(), rays, s.instances, cp::ScreeningParams{}).objects.at(0).lidar_points_m.size(), 3u);
+}
+
+// A main LiDAR cluster smaller than lidar_min_points (2) leaves the object without LiDAR points: a lone return is no
+// surface; one ring's run across a leaf holds more (0.2 deg steps: 0.5-0.9 cm at 1.5-2.5 m).
+TEST(Screening, LidarClusterSmallerThanTheMinimumIsDropped) {
+  Scene s;
+  const cp::DepthRays rays(s.cam);
+  const auto at = [&s](const std::vector<std::pair<int, int>>& px) {
+    return cp::project_points(on_rays(s.cam, px, 1.0f), Eigen::Isometry3d::Identity(), s.cam);
+  };
+  const auto lone = at({{210, 170}}), pair = at({{210, 170}, {214, 170}});
+  // A lone point and a pair 15 cm apart (two rings at 1 m): two clusters of one.
+  const auto apart = at({{210, 170}, {210, 230}});
+  cp::ScreeningParams p;
+  ASSERT_EQ(p.lidar_min_points, 2);
+  const auto o = cp::screen(lone, s.depth, rays, s.instances, p).objects.at(0);
+  EXPECT_EQ(o.lidar_inside, 1u);
+  EXPECT_EQ(o.lidar_off_depth, 0u);
+  EXPECT_EQ(o.lidar_clusters, 1u);
+  EXPECT_TRUE(o.lidar_points_m.empty());
+  EXPECT_TRUE(o.lidar_source_index.empty());
+  const auto a = cp::screen(apart, s.depth, rays, s.instances, p).objects.at(0);
+  EXPECT_EQ(a.lidar_clusters, 2u);
+  EXPECT_TRUE(a.lidar_points_m.empty());
+  EXPECT_EQ(cp::screen(pair, s.depth, rays, s.instances, p).objects.at(0).lidar_points_m.size(), 2u);
+  p.lidar_min_points = 3;
+  EXPECT_TRUE(cp::screen(pair, s.depth, rays, s.instances, p).objects.at(0).lidar_points_m.empty());
+  p.lidar_min_points = 1;
+  EXPECT_EQ(cp::screen(lone, s.depth, rays, s.instances, p).objects.at(0).lidar_points_m.size(), 1u);
 }
 
 // ---- transform tree ---------------------------------------------------------------------------------

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <vector>
 
@@ -118,29 +119,147 @@ TEST(ProjectionOnTheSimulator, ScreenedLidarPointsBelongToTheirObjects) {
 
   // Screening: the share of kept LiDAR points that belong (truth) to the object whose contour kept them.
   const cp::DepthRays rays(cam);
-  const auto run = [&](bool occlusion, bool cluster) {
+  const auto run = [&](bool occlusion, bool cluster, bool gate, int min_points, bool keep_without_depth = false) {
     cp::ScreeningParams q;
     if (!occlusion) q.lidar_occlusion_gate_m = 0.0;
     q.cluster = cluster;
+    if (!gate) q.lidar_depth_gate_m = 0.0;
+    q.lidar_min_points = min_points;
+    q.lidar_keep_without_depth_cluster = keep_without_depth;
     return lidar_precision(cp::screen(img, shot.frame.depth_mm, rays, instances, q), sweep.scan);
   };
-  const Precision contour_only = run(false, false), clustered = run(false, true), defaults = run(true, true);
+  const int min_points = cp::ScreeningParams{}.lidar_min_points;
+  const Precision contour_only = run(false, false, false, 1), clustered = run(false, true, false, 1),
+                  occlusion = run(true, true, false, 1), gated = run(true, true, true, 1),
+                  gated_range = run(true, true, true, 1, true),
+                  minimum = run(true, true, false, min_points), defaults = run(true, true, true, min_points);
   for (const auto& [name, pr] : {std::pair<const char*, Precision>{"in the contours", contour_only},
                                  {"+ Euclidean clustering (paper)", clustered},
-                                 {"+ occlusion check (defaults)", defaults}}) {
+                                 {"+ occlusion check", occlusion},
+                                 {"+ depth gate, range only", gated_range},
+                                 {"+ depth gate", gated},
+                                 {"+ occlusion, lidar_min_points", minimum},
+                                 {"+ both (defaults)", defaults}}) {
     std::printf("%-32s %4zu points, %5.1f %% on their object, %zu objects with points\n", name, pr.kept,
                 100.0 * pr.value(), pr.objects_with_points);
   }
   ASSERT_GT(contour_only.kept, 300u);
   EXPECT_GT(clustered.value(), contour_only.value());
-  EXPECT_GT(defaults.value(), 0.97);
-  EXPECT_GT(defaults.kept, 200u);
-  EXPECT_GT(defaults.objects_with_points, instances.instances.size() / 2);
+  EXPECT_GT(occlusion.value(), 0.97);
+  EXPECT_GT(occlusion.kept, 200u);
+  EXPECT_GT(occlusion.objects_with_points, instances.instances.size() / 2);
+  // On exact contours the depth gate and the minimum cluster cost the own points little (what they drop are objects
+  // with 1-2 points: small pieces), and what they keep is no less precise.
+  EXPECT_GE(defaults.value(), occlusion.value());
+  EXPECT_GT(defaults.correct, occlusion.correct * 85 / 100);
   // Depth points: most objects get some.
   const auto r = cp::screen(img, shot.frame.depth_mm, rays, instances, cp::ScreeningParams{});
   std::size_t with_depth = 0;
   for (const auto& o : r.objects) with_depth += o.depth_points_m.empty() ? 0 : 1;
   EXPECT_GT(with_depth, instances.instances.size() / 2);
+}
+
+/// How far [m] q's Z_C lies outside the Z_C range of `b` (0 inside; b non-empty).
+float outside_range_m(const Eigen::Vector3f& q, const std::vector<Eigen::Vector3f>& b) {
+  float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+  for (const auto& p : b) {
+    lo = std::min(lo, p.z());
+    hi = std::max(hi, p.z());
+  }
+  return std::max({0.0f, lo - q.z(), q.z() - hi});
+}
+
+// The field's gross ranging errors (docs/results.md, "Ranging — field row"): contours wider than their object — the
+// leaf merge's closing fills the gaps between fragments (< 16 px), the segmenter's jitter adds a rim — let in LiDAR
+// points on the background, which the per-pixel occlusion check passes (there both sensors see the background).
+// Here: the drive frame's leaves, each contour the closing (17 px disc) of its truth mask grown by 2 px. The depth
+// gate (a LiDAR point's Z_C must lie within the Z_C range of the object's kept depth points + lidar_depth_gate_m)
+// drops most of what is not the object and keeps its own points.
+TEST(ProjectionOnTheSimulator, DepthGateDropsWhatAWideContourLetsIn) {
+  cs::SimulationParams sp;
+  sp.rows_per_side = 1;
+  sp.plants_per_row = 10;
+  sp.start_x_m = -0.3;
+  cs::Simulation sim(sp);
+  const cs::CameraShot shot = sim.camera_frame(0);
+  const cs::LidarSweep sweep = sim.lidar_sweep(0);
+  const cs::PinholeIntrinsics& k = sim.camera()->intrinsics();
+  cc::CameraIntrinsics ci;
+  ci.width = static_cast<uint32_t>(k.width);
+  ci.height = static_cast<uint32_t>(k.height);
+  ci.fx_px = k.fx_px;
+  ci.fy_px = k.fy_px;
+  ci.cx_px = k.cx_px;
+  ci.cy_px = k.cy_px;
+  const cp::CameraModel cam = cp::make_camera_model(ci);
+  cc::InstanceSet wide = truth_instances(sim, shot.frame.instance_id, 150);
+  const cv::Mat disc = cv::getStructuringElement(cv::MORPH_ELLIPSE, {17, 17});
+  const cv::Mat grow = cv::getStructuringElement(cv::MORPH_RECT, {5, 5});
+  std::size_t leaves = 0;
+  for (auto& in : wide.instances) {
+    if (in.object_class != cc::ObjectClass::kLeaf) continue;
+    ++leaves;
+    cv::Mat m = shot.frame.instance_id == static_cast<int32_t>(in.id);
+    cv::morphologyEx(m, m, cv::MORPH_CLOSE, disc);
+    cv::dilate(m, m, grow);
+    std::vector<std::vector<cv::Point>> contours;
+    cv::findContours(m, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+    in.contours.clear();
+    for (const auto& c : contours) {
+      cc::Contour f;
+      for (const auto& q : c) f.emplace_back(static_cast<float>(q.x), static_cast<float>(q.y));
+      if (f.size() >= 3) in.contours.push_back(std::move(f));
+    }
+  }
+  ASSERT_GE(leaves, 5u);
+  std::vector<Eigen::Vector3f> points;
+  for (std::size_t i = 0; i < sweep.scan.size(); ++i) points.emplace_back(sweep.scan.x_m[i], sweep.scan.y_m[i], sweep.scan.z_m[i]);
+  const cp::ImagePoints img = cp::project_points(points, sim.published_extrinsics().T_camera_optical_lidar, cam);
+  const cp::DepthRays rays(cam);
+
+  // Without the rule: the LiDAR points that pass the occlusion check, unclustered, and how far they lie outside the
+  // Z_C range of the object's kept depth cluster (the main one, with the defaults), own (truth) and foreign.
+  cp::ScreeningParams off;
+  off.lidar_depth_gate_m = 0.0;
+  off.lidar_min_points = 1;
+  cp::ScreeningParams unclustered = off;
+  unclustered.cluster = false;
+  const auto raw = cp::screen(img, shot.frame.depth_mm, rays, wide, unclustered);
+  const auto depth = cp::screen(cp::ImagePoints{}, shot.frame.depth_mm, rays, wide, cp::ScreeningParams{});
+  std::vector<float> own, foreign;
+  for (std::size_t n = 0; n < raw.objects.size(); ++n) {
+    const auto& o = raw.objects[n];
+    const auto& d = depth.objects[n].depth_points_m;
+    if (d.empty()) continue;
+    for (std::size_t j = 0; j < o.lidar_points_m.size(); ++j) {
+      (sweep.scan.instance_id[o.lidar_source_index[j]] == o.instance_id ? own : foreign)
+          .push_back(outside_range_m(o.lidar_points_m[j], d));
+    }
+  }
+  std::sort(own.begin(), own.end());
+  std::sort(foreign.begin(), foreign.end());
+  ASSERT_GT(own.size(), 100u);
+  ASSERT_GT(foreign.size(), 10u);
+  const auto quantile = [](const std::vector<float>& v, double q) {
+    return static_cast<double>(v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))]);
+  };
+  const float gate = static_cast<float>(cp::ScreeningParams{}.lidar_depth_gate_m);
+  const auto within = [gate](const std::vector<float>& v) {
+    return static_cast<double>(std::lower_bound(v.begin(), v.end(), gate) - v.begin()) / static_cast<double>(v.size());
+  };
+  std::printf("outside the kept depth's Z_C range: own %zu LiDAR points, median %.3f m, 99 %% %.3f m, max %.3f m; "
+              "foreign %zu, median %.3f m, 10 %% %.3f m; within %.2f m: own %.1f %%, foreign %.1f %%\n", own.size(),
+              quantile(own, 0.5), quantile(own, 0.99), static_cast<double>(own.back()), foreign.size(), quantile(foreign, 0.5),
+              quantile(foreign, 0.1), static_cast<double>(gate), 100.0 * within(own), 100.0 * within(foreign));
+  EXPECT_GT(within(own), 0.95);
+  EXPECT_LT(within(foreign), 0.5);
+
+  const Precision before = lidar_precision(cp::screen(img, shot.frame.depth_mm, rays, wide, off), sweep.scan);
+  const Precision after = lidar_precision(cp::screen(img, shot.frame.depth_mm, rays, wide, cp::ScreeningParams{}), sweep.scan);
+  std::printf("wide contours: before the rule %zu points, %.1f %% on their object; with it %zu, %.1f %%\n", before.kept,
+              100.0 * before.value(), after.kept, 100.0 * after.value());
+  EXPECT_GT(after.value(), before.value() + 0.05);
+  EXPECT_GT(after.correct, before.correct * 85 / 100);
 }
 
 /// config/scenarios/lab_ranging_points.yaml (the lab floor, one plant 30 cm beside the line, four stops).

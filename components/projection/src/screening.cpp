@@ -12,6 +12,9 @@
 namespace cornfusion::projection {
 namespace {
 
+/// A merged leaf's mask value where no fragment covers the outline (leaf_postprocess::kGapLabel).
+constexpr uint8_t kGapFillLabel = 255;
+
 ProjectionError bad_param(const std::string& what) {
   return ProjectionError(ProjectionErrorCode::kBadParameter, "ScreeningParams." + what);
 }
@@ -141,6 +144,7 @@ void validate(const ScreeningParams& p) {
   in_range(p.depth_cluster_tolerance_m, 1e-9, 10.0, "depth_cluster_tolerance_m");
   in_range(p.lidar_min_points, 1, 100000, "lidar_min_points");
   in_range(p.depth_min_points, 1, 10000000, "depth_min_points");
+  in_range(p.lidar_depth_gate_m, 0.0, 10.0, "lidar_depth_gate_m");
 }
 
 DepthRays::DepthRays(const CameraModel& camera) : camera_(camera), width_(static_cast<std::size_t>(camera.width)) {
@@ -183,6 +187,9 @@ ScreeningResult screen(const ImagePoints& lidar, const cv::Mat& depth, const Dep
   const bool occlusion_check = gate > 0.0f && result.depth_valid_pixels > 0;
   // The depth-coverage rule needs a depth image with valid pixels too (all zero: a failed camera, not near objects).
   const bool coverage_check = p.min_depth_coverage > 0.0 && result.depth_valid_pixels > 0;
+  // The depth gate needs valid depth in the frame too (without it the LiDAR measures alone).
+  const bool depth_gate = p.lidar_depth_gate_m > 0.0 && result.depth_valid_pixels > 0;
+  const auto depth_gate_m = static_cast<float>(p.lidar_depth_gate_m);
   // Marks the depth pixels already taken for the current instance (several contours may overlap).
   std::vector<uint32_t> mark(depth.empty() ? 0 : static_cast<std::size_t>(cam.width) * static_cast<std::size_t>(cam.height), 0);
 
@@ -228,6 +235,14 @@ ScreeningResult screen(const ImagePoints& lidar, const cv::Mat& depth, const Dep
     o.depth_inside = o.depth_points_m.size();
     if (o.depth_unmeasured) o.depth_points_m.clear();
 
+    // A merged leaf's label mask (leaf_merge.hpp): fragments 1..254, filled gaps 255.
+    const bool gap_labels = p.lidar_drop_on_gap_fill && !in.fragment_ids.empty() && !in.mask.empty() &&
+                            in.mask.type() == CV_8UC1 && in.mask.rows == in.box.height && in.mask.cols == in.box.width;
+    const auto on_gap_fill = [&in](const Eigen::Vector2f& px) {
+      const int u = static_cast<int>(std::lround(px.x())) - in.box.x, v = static_cast<int>(std::lround(px.y())) - in.box.y;
+      return u >= 0 && v >= 0 && u < in.mask.cols && v < in.mask.rows && in.mask.at<uint8_t>(v, u) == kGapFillLabel;
+    };
+
     // LiDAR: points whose pixel is in any contour (bounding-box prefilter per contour).
     std::vector<cv::Rect2f> boxes;
     for (const auto& c : in.contours) boxes.push_back(bounds(c));
@@ -238,6 +253,10 @@ ScreeningResult screen(const ImagePoints& lidar, const cv::Mat& depth, const Dep
         if (px.x() < b.x - 1e-3f || px.y() < b.y - 1e-3f || px.x() > b.x + b.width + 1e-3f || px.y() > b.y + b.height + 1e-3f) continue;
         if (inside_polygon(in.contours[c], px.x(), px.y())) {
           ++o.lidar_inside;
+          if (gap_labels && on_gap_fill(px)) {
+            ++o.lidar_on_gap_fill;
+            break;
+          }
           if (occlusion_check && o.depth_unmeasured) {
             ++o.lidar_on_depth_hole;
             if (!p.lidar_keep_on_depth_hole) break;
@@ -261,10 +280,42 @@ ScreeningResult screen(const ImagePoints& lidar, const cv::Mat& depth, const Dep
     }
 
     if (p.cluster) {
-      o.lidar_clusters = keep_main_cluster(o.lidar_points_m, &o.lidar_source_index, p.lidar_cluster_tolerance_m,
-                                           static_cast<std::size_t>(p.lidar_min_points), rule);
       o.depth_clusters = keep_main_cluster(o.depth_points_m, nullptr, p.depth_cluster_tolerance_m,
                                            static_cast<std::size_t>(p.depth_min_points), rule);
+    }
+    // Depth gate: the LiDAR points within the Z_C range of the object's kept depth points, widened by the gate (before
+    // the LiDAR's own clustering, so that strays cannot become the main cluster and drop the object's own points).
+    if (depth_gate && !o.depth_unmeasured && !o.lidar_points_m.empty()) {
+      if (o.depth_points_m.empty()) {
+        if (!p.lidar_keep_without_depth_cluster) {
+          o.lidar_without_depth = o.lidar_points_m.size();
+          o.lidar_points_m.clear();
+          o.lidar_source_index.clear();
+        }
+      } else {
+        float z_lo = o.depth_points_m.front().z(), z_hi = z_lo;
+        for (const Eigen::Vector3f& q : o.depth_points_m) {
+          z_lo = std::min(z_lo, q.z());
+          z_hi = std::max(z_hi, q.z());
+        }
+        z_lo -= depth_gate_m;
+        z_hi += depth_gate_m;
+        std::size_t kept = 0;
+        for (std::size_t i = 0; i < o.lidar_points_m.size(); ++i) {
+          const float z = o.lidar_points_m[i].z();
+          if (z < z_lo || z > z_hi) continue;
+          o.lidar_points_m[kept] = o.lidar_points_m[i];
+          o.lidar_source_index[kept] = o.lidar_source_index[i];
+          ++kept;
+        }
+        o.lidar_off_depth = o.lidar_points_m.size() - kept;
+        o.lidar_points_m.resize(kept);
+        o.lidar_source_index.resize(kept);
+      }
+    }
+    if (p.cluster) {
+      o.lidar_clusters = keep_main_cluster(o.lidar_points_m, &o.lidar_source_index, p.lidar_cluster_tolerance_m,
+                                           static_cast<std::size_t>(p.lidar_min_points), rule);
     }
     result.objects.push_back(std::move(o));
   }

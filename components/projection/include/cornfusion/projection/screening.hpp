@@ -15,6 +15,29 @@
 // the segmentation lets in (soil, plants behind), and so are the LiDAR points that agree with them: it gets no
 // depth points, and its LiDAR points count as on depth holes. An interior of fewer than depth_min_points grid
 // pixels (a thin or small object) is not judged.
+// Depth gate (ours): the per-pixel occlusion check cannot tell a LiDAR point on the object from one on the background
+// where the contour is wider than the object (a merge's closing fills the gap between fragments, the segmenter's
+// boundary error adds a rim): there both sensors see the background and agree. So a LiDAR point is kept only if its
+// Z_C lies within the Z_C range of the object's own kept depth points (its main depth cluster; all its depth points
+// without clustering) widened by lidar_depth_gate_m on both sides. A range, not a distance to the nearest depth point:
+// at the field's ranges the 2 cm depth clustering splits a leaf's depth (D435 noise 0.005 z^2 = 2-3 cm at 2-2.5 m,
+// half of it correlated over 32 px) into many clusters and keeps one part of it, and a nearest-point gate drops the
+// LiDAR's points on the other parts (test_projection_sim, wide contours: 24 % of the own points farther than 5 cm
+// from the kept cluster; 4.2 % outside its range + 5 cm). The range already holds the depth noise (the cluster's
+// points scatter over it); the gate adds the LiDAR's accuracy (2 sigma 2 cm from 0.5 m, 5 cm below) and the object's
+// depth outside the kept part. The traced field strays lay 20-25 cm (median) behind their leaves.
+// An object with measured depth but no kept depth cluster (fewer than depth_min_points) gets no LiDAR points
+// (lidar_keep_without_depth_cluster false): nothing ties them to it, and this is where the strays became the whole
+// object. Not gated: objects the depth camera did not measure (depth_unmeasured: lidar_keep_on_depth_hole decides)
+// and frames without valid depth (the LiDAR measures alone).
+// Gap fill (ours, lidar_drop_on_gap_fill): a merged leaf's mask labels its fragments' pixels 1..254 and the
+// outline's filled gaps 255 (leaf_merge.hpp); with the option, LiDAR points on gap pixels are dropped (the inside
+// test on the fragments' own outlines).
+// Then the LiDAR main cluster must have lidar_min_points (2). At the field's ranges (1.5-2.5 m) the rings (2 deg apart)
+// lie 5-9 cm apart, more than lidar_cluster_tolerance_m: a cluster is one ring's run across the object, its points
+// 0.2 deg (0.5-0.9 cm) apart, so a pair is a 1 cm strip of leaf, a lone point no surface. With the depth gate the
+// strays are gone already; on field_row sites 1-2 a minimum of 3 ranged 13 % fewer objects with the LiDAR at the
+// same error (docs/algorithms/sync_projection.md).
 // A point in the contours of several instances belongs to each of them.
 #pragma once
 
@@ -56,8 +79,15 @@ struct ScreeningParams {
   std::string main_cluster = "largest";    ///< largest | nearest (euclidean_cluster.hpp)
   double lidar_cluster_tolerance_m = 0.05; ///< eq. 3 threshold r for LiDAR points [m] (rings 3.5 cm apart at 1 m)
   double depth_cluster_tolerance_m = 0.02; ///< eq. 3 threshold r for depth points [m]
-  int lidar_min_points = 1;                ///< a main LiDAR cluster smaller than this: no LiDAR points
+  int lidar_min_points = 2;                ///< a main LiDAR cluster smaller than this: no LiDAR points
   int depth_min_points = 10;               ///< a main depth cluster smaller than this: no depth points
+  /// Depth gate (0 = off): a LiDAR point whose Z_C lies farther than this outside the Z_C range of the object's kept
+  /// depth points is not on the surface the depth camera measured as the object and is dropped [m].
+  double lidar_depth_gate_m = 0.05;
+  /// With the depth gate: an object with measured depth but without a kept depth cluster keeps its LiDAR points.
+  bool lidar_keep_without_depth_cluster = false;
+  /// Drop LiDAR points on the gap-fill pixels (label 255) of a merged leaf's label mask.
+  bool lidar_drop_on_gap_fill = false;
 
   template <typename B>
   static void describe(B& p) {
@@ -82,6 +112,14 @@ struct ScreeningParams {
             "Euclidean clustering distance of depth points [m]").greater_than(0.0).max(10.0);
     p.field("lidar_min_points", &ScreeningParams::lidar_min_points, "smallest main LiDAR cluster kept").range(1, 100000);
     p.field("depth_min_points", &ScreeningParams::depth_min_points, "smallest main depth cluster kept").range(1, 10000000);
+    p.field("lidar_depth_gate_m", &ScreeningParams::lidar_depth_gate_m,
+            "drop LiDAR points whose Z_C lies farther than this outside the Z_C range of the object's kept depth "
+            "points (0 = off) [m]")
+        .range(0.0, 10.0);
+    p.field("lidar_keep_without_depth_cluster", &ScreeningParams::lidar_keep_without_depth_cluster,
+            "with the depth gate: an object with measured depth but no kept depth cluster keeps its LiDAR points");
+    p.field("lidar_drop_on_gap_fill", &ScreeningParams::lidar_drop_on_gap_fill,
+            "drop LiDAR points on the filled gaps (label 255) of a merged leaf's label mask");
     p.check("depth_max_m", [](const ScreeningParams& v) -> std::string {
       return v.depth_max_m > v.depth_min_m ? "" : "must be > depth_min_m";
     });
@@ -115,6 +153,9 @@ struct ObjectScreening {
   std::size_t lidar_inside = 0;                 ///< LiDAR points in the contours, before the checks
   std::size_t lidar_occluded = 0;               ///< dropped by the occlusion check (depth disagrees)
   std::size_t lidar_on_depth_hole = 0;          ///< in the contours where the depth has no value
+  std::size_t lidar_on_gap_fill = 0;            ///< dropped on a merged leaf's gap fill (lidar_drop_on_gap_fill)
+  std::size_t lidar_off_depth = 0;              ///< dropped by the depth gate (outside the depth's Z_C range)
+  std::size_t lidar_without_depth = 0;          ///< dropped by the depth gate (the object has no kept depth cluster)
   std::size_t depth_inside = 0;                 ///< valid depth points in the contours, before clustering
   std::size_t depth_interior_pixels = 0;        ///< stride-grid pixels of the contour interior (0: not judged)
   std::size_t depth_interior_valid = 0;         ///< those with a depth measurement
