@@ -4,7 +4,7 @@
 # ---- metrics and reports (cornfusion_evaluation) ------------------------------------------------
 find_package(nlohmann_json REQUIRED)
 cornfusion_library(cornfusion_evaluation
-  SOURCES src/icp.cpp src/report.cpp src/ranging_error.cpp src/stalk_scoring.cpp src/plots.cpp
+  SOURCES src/icp.cpp src/report.cpp src/ranging_error.cpp src/stalk_scoring.cpp src/row_scoring.cpp src/plots.cpp
   DEPS cornfusion_common opencv_core opencv_imgproc opencv_imgcodecs
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
 # ---- end metrics and reports --------------------------------------------------------------------

@@ -10,15 +10,19 @@
 // simulator's lockstep_topic, so a free-running evaluation waits for the slowest stage instead of dropping.
 // Optional, scored against the GroundTruth objects of the same stamp (LiDAR sweep stamps) as they arrive, never
 // holding up the acknowledgement: feature_topics (CornFeatures, ranging errors), stalk_topics (StalkArray, stalk
-// clustering success per plant, stalk_scoring.hpp), stalk_track_topic (StalkTracks, track id stability).
+// clustering success per plant, stalk_scoring.hpp), stalk_track_topic (StalkTracks, track id stability and the
+// tracker's odometry drift, row_scoring.hpp), row_topic (RowLines, lateral offset and heading errors, row_scoring.hpp).
 // Outputs: out_dir/icp_frames.csv (one row per frame, series and counted truth leaf), ranging_frames.csv,
 // stalk_frames.csv (one row per stalk frame, series and plant), stalk_tracks.csv (one row per track frame and
-// plant seen), out_dir/summary.json, out_dir/report.md.
+// plant seen), odometry_frames.csv (one row per track frame), row_frames.csv (one row per row frame),
+// out_dir/summary.json, out_dir/report.md.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,6 +31,7 @@
 #include "corn_msgs/msg/CornFeatures.h"
 #include "corn_msgs/msg/GroundTruth.h"
 #include "corn_msgs/msg/InstanceArray.h"
+#include "corn_msgs/msg/RowLines.h"
 #include "corn_msgs/msg/StalkArray.h"
 #include "corn_msgs/msg/StalkTracks.h"
 #include "cornfusion/common/image.hpp"
@@ -37,6 +42,7 @@
 #include "cornfusion/evaluation/ranging_error.hpp"
 #include "cornfusion/evaluation/plots.hpp"
 #include "cornfusion/evaluation/report.hpp"
+#include "cornfusion/evaluation/row_scoring.hpp"
 #include "cornfusion/evaluation/stalk_scoring.hpp"
 #include "cornfusion/runtime/registry.hpp"
 #include "sensor_msgs/msg/Image.h"
@@ -66,6 +72,8 @@ struct EvaluatorParams {
   std::vector<std::string> stalk_labels;     ///< one per stalk topic (summary keys stalks_clustered.<label>)
   std::string stalk_track_topic;             ///< StalkTracks scored for track id stability ("" = none)
   double stalk_max_distance_m = 0.0;         ///< score plants whose stalk's true mean distance is at most this (0 = all)
+  std::string row_topic;                     ///< RowLines scored against the field's rows ("" = none)
+  double row_centre_y_m = 0.0;               ///< the true inter-row centre line: field y of it (along field x)
 
   static void describe(runtime::ParamBinder<EvaluatorParams>& p) {
     p.field("scenario", &EvaluatorParams::scenario, "scenario name printed in the report");
@@ -105,6 +113,11 @@ struct EvaluatorParams {
     p.field("stalk_labels", &EvaluatorParams::stalk_labels, "one label per stalk topic (e.g. fill_dbscan, dbscan_3d)");
     p.field("stalk_track_topic", &EvaluatorParams::stalk_track_topic,
             "StalkTracks topic scored for track id stability per plant (empty: none)");
+    p.field("row_topic", &EvaluatorParams::row_topic,
+            "RowLines topic scored against the field's true rows: lateral offset and heading errors (empty: none)");
+    p.field("row_centre_y_m", &EvaluatorParams::row_centre_y_m,
+            "the true inter-row centre line, parallel to the field's x axis at this y (sim field: 0) [m]")
+        .range(-1000.0, 1000.0);
     p.field("stalk_max_distance_m", &EvaluatorParams::stalk_max_distance_m,
             "score only the plants whose stalk's true mean distance from base_link is at most this (0 = every plant "
             "in view; field_row: the 8 plants of the paper's protocol per site) [m]")
@@ -126,6 +139,21 @@ struct EvaluatorParams {
     });
   }
 };
+
+namespace {
+
+/// The planar pose (x, y, yaw about z) of a Pose; nullopt if it is not finite or its quaternion is zero.
+std::optional<Pose2> pose2(const geometry_msgs::msg::Pose& p) {
+  const auto& q = p.orientation();
+  const double n = std::sqrt(q.w() * q.w() + q.x() * q.x() + q.y() * q.y() + q.z() * q.z());
+  if (!std::isfinite(n) || n < 1e-9 || !std::isfinite(p.position().x()) || !std::isfinite(p.position().y())) {
+    return std::nullopt;
+  }
+  const double w = q.w() / n, x = q.x() / n, y = q.y() / n, z = q.z() / n;
+  return Pose2{p.position().x(), p.position().y(), std::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))};
+}
+
+}  // namespace
 
 class Evaluator : public runtime::Component {
  public:
@@ -168,6 +196,15 @@ class Evaluator : public runtime::Component {
     if (!p_.stalk_track_topic.empty()) {
       write_text_file(p_.out_dir + "/stalk_tracks.csv", "stamp_ns,site,step,plant_id,track_id\n");
       track_csv_.open(p_.out_dir + "/stalk_tracks.csv", std::ios::app);
+      write_text_file(p_.out_dir + "/odometry_frames.csv", "stamp_ns,site,along_m,across_m,distance_m,yaw_deg\n");
+      odom_csv_.open(p_.out_dir + "/odometry_frames.csv", std::ios::app);
+    }
+    result_.row_topic = p_.row_topic;
+    if (!p_.row_topic.empty()) {
+      write_text_file(p_.out_dir + "/row_frames.csv",
+                      "stamp_ns,site,valid,lateral_offset_m,true_lateral_offset_m,heading_deg,true_heading_deg,"
+                      "quality,num_stalks\n");
+      row_csv_.open(p_.out_dir + "/row_frames.csv", std::ios::app);
     }
     ack_pub_ = publisher<std_msgs::msg::Header>(p_.ack_topic, runtime::Qos::reliable());
 
@@ -208,6 +245,12 @@ class Evaluator : public runtime::Component {
                                                track_frames_.push_back(m);
                                                score_stalk_frames();
                                              });
+    }
+    if (!p_.row_topic.empty()) {
+      subscribe<corn_msgs::msg::RowLines>(p_.row_topic, r, [this](std::shared_ptr<const corn_msgs::msg::RowLines> m) {
+        row_frames_.push_back(m);
+        score_stalk_frames();
+      });
     }
     // Instance arrays: best effort accepts both reliable and best-effort publishers (stages differ).
     for (std::size_t k = 0; k < p_.instance_topics.size(); ++k) {
@@ -270,7 +313,8 @@ class Evaluator : public runtime::Component {
   }
 
   bool needs_truth_objects() const {
-    return !p_.feature_topics.empty() || !p_.stalk_topics.empty() || !p_.stalk_track_topic.empty();
+    return !p_.feature_topics.empty() || !p_.stalk_topics.empty() || !p_.stalk_track_topic.empty() ||
+           !p_.row_topic.empty();
   }
 
   /// The group of a frame: GroundTruth step, site, or none, as group_by says.
@@ -336,9 +380,47 @@ class Evaluator : public runtime::Component {
           track_csv_ << t << ',' << site << ',' << step << ',' << plant << ',' << id << '\n';
         }
         track_csv_.flush();
+        const auto odom = pose2((*it)->base_pose());
+        const auto robot = pose2(truth->second->robot_pose());
+        if (odom && robot) {
+          const OdometryTally::Error e = result_.odometry.add(*odom, *robot, site);
+          odom_csv_ << t << ',' << site << ',' << e.along_m << ',' << e.across_m << ',' << e.distance_m << ','
+                    << e.yaw_rad * 180.0 / M_PI << '\n';
+          odom_csv_.flush();
+        } else {
+          count("track_frames_bad_pose");
+        }
         count("track_frames_scored");
       }
       it = track_frames_.erase(it);
+    }
+    for (auto it = row_frames_.begin(); it != row_frames_.end();) {
+      const corn_msgs::msg::RowLines& m = **it;
+      const int64_t t = common::to_nanoseconds(m.header().stamp());
+      const auto truth = truth_objects_.find(t);
+      if (truth == truth_objects_.end()) {
+        ++it;
+        continue;
+      }
+      const int site = static_cast<int>(truth->second->site());
+      const auto robot = pose2(truth->second->robot_pose());
+      if (!robot) {
+        count("row_frames_bad_pose");
+      } else if (!(p_.only_at_sites && site == 0)) {
+        const RowFrameScore s =
+            score_rows(RowEstimate{m.valid(), m.lateral_offset_m(), m.heading_rad(), m.quality()}, *robot, p_.row_centre_y_m);
+        result_.rows.add(s, site);
+        row_csv_ << t << ',' << site << ',' << (s.valid ? 1 : 0) << ',' << m.lateral_offset_m() << ','
+                 << s.true_lateral_offset_m << ',' << m.heading_rad() * 180.0 / M_PI << ','
+                 << s.true_heading_rad * 180.0 / M_PI << ',' << s.quality << ',' << m.num_stalks() << '\n';
+        row_csv_.flush();
+        count("row_frames_scored");
+      }
+      it = row_frames_.erase(it);
+    }
+    while (row_frames_.size() > static_cast<std::size_t>(p_.max_pending_features)) {
+      row_frames_.erase(row_frames_.begin());
+      count("row_frames_without_truth");
     }
     while (stalk_frames_.size() > static_cast<std::size_t>(p_.max_pending_features)) {
       stalk_frames_.erase(stalk_frames_.begin());
@@ -502,7 +584,8 @@ class Evaluator : public runtime::Component {
   std::ofstream ranging_csv_;
   std::vector<std::pair<std::size_t, std::shared_ptr<const corn_msgs::msg::StalkArray>>> stalk_frames_;
   std::vector<std::shared_ptr<const corn_msgs::msg::StalkTracks>> track_frames_;
-  std::ofstream stalk_csv_, track_csv_;
+  std::vector<std::shared_ptr<const corn_msgs::msg::RowLines>> row_frames_;
+  std::ofstream stalk_csv_, track_csv_, odom_csv_, row_csv_;
 };
 
 }  // namespace cornfusion::evaluation

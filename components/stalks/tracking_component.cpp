@@ -15,6 +15,8 @@
 //        none: T_odom_base = identity (a standing robot: the turntable).
 // A stalk frame waits for the pose of its stamp; once max_pending_frames newer stalk frames wait, the oldest
 // is tracked with the newest pose known (status ODOMETRY_MISSING, counted odometry_missing).
+// The tracker corrects the odometry's drift against its map of confirmed stalks (tracking.hpp: C); everything
+// published is in the corrected odom (base_pose = C · T_odom_base).
 // Out: tracks_topic (default /stalks/tracks, corn_msgs/StalkTracks): per stalk frame, every track seen within
 //      the last max_age_frames frames (by id), refined position in base_frame and odom, the frame's stalk id
 //      and fragments where it was seen now; rows_topic (default /stalks/rows, corn_msgs/RowLines): fit_rows()
@@ -22,7 +24,8 @@
 // Diagnostics: tf_static_transforms, frames_in, frames_out, stalks_in, tracks_new, tracks_forgotten, odometry_missing,
 //   odometry_rotation_only, odometry_gaps (a MotionEstimate whose previous_stamp has no pose: chained from the
 //   newest pose), motion_out_of_order, extrinsics_missing (the frame is not tracked, an empty StalkTracks goes
-//   out), bad_transform, non_finite_stalks, rows_valid.
+//   out), bad_transform, non_finite_stalks, rows_valid, tracks_reassociated (observations taken by the second
+//   gate), drift_corrections (frames whose drift correction step was applied).
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -272,12 +275,9 @@ class StalkTracking : public runtime::Component {
     out.header(in.header());
     out.header().frame_id(p_.base_frame);
     out.odom_frame(p_.odom_frame);
-    const Eigen::Quaterniond q(pose.T_odom_base.linear());
-    out.base_pose().position(to_point(pose.T_odom_base.translation()));
-    out.base_pose().orientation().w(q.w());
-    out.base_pose().orientation().x(q.x());
-    out.base_pose().orientation().y(q.y());
-    out.base_pose().orientation().z(q.z());
+    Eigen::Isometry3d C = Eigen::Isometry3d::Identity();
+    C.matrix() = tracker_.correction();
+    set_base_pose(out, C * pose.T_odom_base);  // replaced once this frame's correction is known
     out.odometry_status(pose.status);
     corn_msgs::msg::RowLines rows;
     rows.header(out.header());
@@ -306,10 +306,16 @@ class StalkTracking : public runtime::Component {
       const TrackerUpdate u = tracker_.update(obs);
       count("tracks_new", u.num_new_tracks);
       if (u.num_forgotten > 0) count("tracks_forgotten", u.num_forgotten);
+      if (u.num_reassociated > 0) count("tracks_reassociated", u.num_reassociated);
+      if (u.drift_corrected) count("drift_corrections");
+      // The tracks live in the drift-corrected odom: base_link's pose there is C · T_odom_base.
+      C.matrix() = tracker_.correction();
+      const Eigen::Isometry3d T_odom_base = C * pose.T_odom_base;
+      set_base_pose(out, T_odom_base);
       std::map<std::uint64_t, const corn_msgs::msg::Stalk*> seen;
       for (std::size_t k = 0; k < obs.size(); ++k) seen[u.id_of_observation[k]] = source[k];
 
-      const Eigen::Isometry3d T_base_odom = pose.T_odom_base.inverse();
+      const Eigen::Isometry3d T_base_odom = T_odom_base.inverse();
       const std::int64_t now = tracker_.frames() - 1;
       std::vector<Eigen::Vector3d> row_stalks;
       for (const TrackedStalk& tr : tracker_.tracks()) {
@@ -349,6 +355,15 @@ class StalkTracking : public runtime::Component {
     tracks_pub_.publish(std::move(out));
     rows_pub_.publish(std::move(rows));
     count("frames_out");
+  }
+
+  static void set_base_pose(corn_msgs::msg::StalkTracks& out, const Eigen::Isometry3d& T) {
+    const Eigen::Quaterniond q(T.linear());
+    out.base_pose().position(to_point(T.translation()));
+    out.base_pose().orientation().w(q.w());
+    out.base_pose().orientation().x(q.x());
+    out.base_pose().orientation().y(q.y());
+    out.base_pose().orientation().z(q.z());
   }
 
   void fail(const std::string& counter, const std::string& why) {

@@ -12,7 +12,9 @@ arguments:
   out_dir: {default: "eval/field_row", description: "report folder"}
   segmenter: {default: "oracle", description: "segmentation backend: oracle or yolov8_onnx"}
   merge_method: {default: "exact_offset", description: "leaf expansion: circles (paper) or exact_offset"}
-  merge_radius_px: {default: "8", description: "leaf expansion radius [px]"}
+  merge_radius_px: {default: "4", description: "leaf expansion radius [px] (4: docs/algorithms/leaf_postprocess.md, radius sweep)"}
+  merge_gap_depth_step_m: {default: "0.05", description: "leaf merge gap rule: no link across a gap farther behind than this [m]; 0 = off"}
+  merge_require_contact_depth: {default: "true", description: "leaf merge: no link without depth at the contact; false = linked without evidence"}
   segmentation_params: {default: "config/segmentation/oracle.yaml", description: "the segmenter's parameter file"}
   # FILL-DBSCAN radii, tuned for the density here (the paper's 0.01 m / 20 are for a dense depth cloud near the
   # camera). The plants are 0.45-1.65 m ahead of the camera and the screening keeps every 2nd depth pixel
@@ -28,10 +30,13 @@ arguments:
   segment_min_points: {default: "10", description: "3D DBSCAN core size"}
   # Stalk tracking gate: 0.12 m, not the library's 0.08. A plant's observed centre moves from frame to frame as the
   # segmenter's pieces of its stalk come and go (1 to 5 instances; a leaning stalk's visible part shifts sideways),
-  # and with 0.08 m such a jump started a second track (full runs: 27 id switches, 16 of 26 plants with one id;
-  # 0.12 m: 5 switches, 23 of 26 with odometry:=ground_truth; 23 switches, 18 of 26 with motion_estimate). Below half the plant
-  # spacing (0.2 m), so two plants cannot share a track.
+  # and with 0.08 m such a jump started a second track (before the drift correction: 27 id switches, 16 of 26
+  # plants with one id). Below half the plant spacing (0.2 m), so two plants cannot share a track. A track left
+  # without an observation takes one up to 0.18 m away (a centre that jumped past the gate: 4 switches
+  # of 2 plants without it); the tracker corrects MotionFusion's drift against the map of confirmed stalks
+  # (tracking.hpp; before: 37 cm and 17 deg of yaw by site 10, 23 switches, 18 of 26 plants with one id).
   track_gate_m: {default: "0.12", description: "stalk tracking association gate [m] (below half the plant spacing)"}
+  track_reassociate_gate_m: {default: "0.18", description: "stalk tracking: second gate for stalks left unmatched [m]"}
   odometry: {default: "motion_estimate", description: "stalk tracking odometry: motion_estimate (/fusion/motion, as on the robot) or ground_truth (the simulator's pose: the association alone)"}
   fusion_mode: {default: "inverse_error", description: "confidence weights: inverse_error, paper_literal, noise_model"}
 
@@ -41,6 +46,7 @@ include:
            duration_s: $(arg duration_s), lockstep_topic: /eval/frame_done}
   - file: ../include/recognition.yaml
     args: {seed: $(arg seed), segmenter: $(arg segmenter), merge_method: $(arg merge_method),
+           merge_gap_depth_step_m: $(arg merge_gap_depth_step_m), merge_require_contact_depth: $(arg merge_require_contact_depth),
            merge_radius_px: $(arg merge_radius_px), segmentation_params: $(arg segmentation_params)}
 
 processes:
@@ -80,7 +86,8 @@ processes:
         name: stalk_tracking
         # odometry motion_estimate (default): MotionFusion's registration + gyro odometry, as on the robot;
         # ground_truth: the simulator's pose, so the id figures measure the association alone.
-        parameters: {odometry: $(arg odometry), gate_m: $(arg track_gate_m)}
+        parameters: {odometry: $(arg odometry), gate_m: $(arg track_gate_m),
+                     reassociate_gate_m: $(arg track_reassociate_gate_m), tentative_max_misses: 3}
   - name: evaluation
     use_sim_time: true
     components:
@@ -94,6 +101,7 @@ processes:
           stalk_topics: [/stalks/clusters, /stalks/clusters_dbscan_3d]
           stalk_labels: [fill_dbscan, dbscan_3d]
           stalk_track_topic: /stalks/tracks
+          row_topic: /stalks/rows            # row lines scored against the field's true rows (docs/algorithms/evaluation.md)
           feature_topics: [/corn/features, /corn/features_lidar, /corn/features_depth]
           feature_labels: [fused, lidar, depth]
           # The paper's protocol: at site k the plants 2k-1 .. 2k+6, 0.65-1.85 m ahead of base_link (pairs 0.4 m

@@ -3,6 +3,8 @@
 # ---- metrics (cornfusion_evaluation) ---------------------------------------------------------------
 cornfusion_gtest(test_evaluation_icp SOURCES test_icp.cpp test_ranging_error.cpp DEPS cornfusion_evaluation)
 cornfusion_gtest(test_evaluation_stalks SOURCES test_stalk_scoring.cpp DEPS cornfusion_evaluation)
+# Row lines and odometry against the truth; fit_rows() checks the sign conventions.
+cornfusion_gtest(test_evaluation_rows SOURCES test_row_scoring.cpp DEPS cornfusion_evaluation cornfusion_stalks)
 # The report's PNG plots.
 cornfusion_gtest(test_evaluation_plots SOURCES test_plots.cpp DEPS cornfusion_evaluation opencv_imgcodecs)
 # ---- end metrics ---------------------------------------------------------------------------------------

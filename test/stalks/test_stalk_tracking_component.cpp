@@ -2,7 +2,8 @@
 // StalkArray frames a robot driving along a row would see (stalk centres in the camera optical frame, computed
 // from known plant positions and the robot's known poses) and the MotionEstimate of each frame (base_link_motion =
 // T_prev_curr of those poses); a sink receives /stalks/tracks and /stalks/rows. Each plant keeps one track id
-// over the whole drive, also one that was hidden for some frames; without odometry the same drive gives new ids
+// over the whole drive, also one that was hidden for some frames, also with a drifting odometry (corrected against
+// the stalks); without odometry the same drive gives new ids
 // (the control: the robot moves 10 cm a frame, more than the 8 cm gate); the row lines give the robot's known
 // lateral offset and heading; missing odometry and extrinsics are counted and the stage goes on.
 #include <chrono>
@@ -129,11 +130,14 @@ class Source : public cornfusion::runtime::Component {
     stalks.publish(std::move(a));
   }
   /// The motion of frame k (k >= 1): T_prev_curr = T_world_base(k-1)^-1 T_world_base(k).
-  void publish_motion(int k, uint8_t status = corn_msgs::msg::MotionEstimate_Constants::BASE_OK) {
+  /// yaw_bias_rad: an error added to the increment's yaw (a gyro bias).
+  void publish_motion(int k, uint8_t status = corn_msgs::msg::MotionEstimate_Constants::BASE_OK,
+                      double yaw_bias_rad = 0.0) {
     corn_msgs::msg::MotionEstimate m;
     m.header(header(kT0 + k * kDt, "base_link"));
     m.previous_stamp(cc::from_nanoseconds(kT0 + (k - 1) * kDt));
-    const Eigen::Isometry3d inc = T_world_base(k - 1).inverse() * T_world_base(k);
+    const Eigen::Isometry3d inc = T_world_base(k - 1).inverse() * T_world_base(k) *
+                                  Eigen::AngleAxisd(yaw_bias_rad, Eigen::Vector3d::UnitZ());
     const Eigen::Quaterniond q(inc.linear());
     m.base_link_motion().rotation().w(q.w());
     m.base_link_motion().rotation().x(q.x());
@@ -283,6 +287,46 @@ TEST_F(StalkTrackingTest, EachPlantKeepsOneIdWithTheMotionEstimate) {
   bool listed_unseen = false;
   for (const auto& t : hidden_frame.tracks()) listed_unseen = listed_unseen || (t.frames_since_seen() == 3 && t.stalk_id() == 0);
   EXPECT_TRUE(listed_unseen);
+}
+
+// The odometry's yaw drifts 0.7 deg a frame (7.7 deg by the last frame: a stalk 2 m ahead 27 cm off). The tracker
+// corrects it against the confirmed stalks: every plant keeps one id and the positions in base_link are the plants'
+// to 1 cm. The published base_pose (odom = base_link at frame 0) is left with at most the drift of the frames before
+// the first tracks were confirmed (min_observations 3: 3 x 0.7 deg; the tracks took those drifted centres in), not
+// the 7.7 deg of the odometry.
+TEST_F(StalkTrackingTest, AYawDriftOfTheOdometryIsCorrectedAgainstTheStalks) {
+  start({{"max_pending_frames", int64_t{100}}});
+  const double bias = 0.7 * kPi / 180.0;
+  for (int k = 0; k < kFrames; ++k) {
+    if (k >= 1) src_->publish_motion(k, corn_msgs::msg::MotionEstimate_Constants::BASE_OK, bias);
+    src_->publish_stalks(k);
+  }
+  ASSERT_TRUE(wait_for_frames(kFrames));
+  const auto ids = ids_of_plants();
+  std::set<uint32_t> all;
+  for (const auto& [p, s] : ids) {
+    EXPECT_EQ(s.size(), 1u) << "plant " << p;
+    all.insert(s.begin(), s.end());
+  }
+  EXPECT_EQ(all.size(), ids.size());
+  EXPECT_GT(count("drift_corrections"), 0u);
+  std::lock_guard<std::mutex> lock(rec_->mutex);
+  const auto& last = *rec_->tracks.back();
+  const Eigen::Isometry3d T = T_world_base(0).inverse() * T_world_base(kFrames - 1);
+  const auto& q = last.base_pose().orientation();
+  const double yaw = std::atan2(2.0 * (q.w() * q.z() + q.x() * q.y()), 1.0 - 2.0 * (q.y() * q.y() + q.z() * q.z()));
+  const Eigen::Vector3d x_axis = T.linear().col(0);
+  EXPECT_NEAR(yaw, std::atan2(x_axis.y(), x_axis.x()), 3.0 * bias);
+  // That yaw error over the 1.1 m driven, plus the 0.3 m lever of the stalks' centroid beyond: 1.4 m x 2.1 deg.
+  EXPECT_NEAR(last.base_pose().position().y(), T.translation().y(), 1.4 * 3.0 * bias);
+  EXPECT_NEAR(last.base_pose().position().x(), T.translation().x(), 0.01);
+  const Eigen::Isometry3d T_base_world = T_world_base(kFrames - 1).inverse();
+  for (const auto& t : last.tracks()) {
+    if (t.frames_since_seen() != 0) continue;
+    const Eigen::Vector3d p = T_base_world * plant(static_cast<int>(t.stalk_id() / 256) - 1);
+    EXPECT_NEAR(t.position().x(), p.x(), 0.01);
+    EXPECT_NEAR(t.position().y(), p.y(), 0.01);
+  }
 }
 
 // The control: the same drive without odometry. The stalks move 10 cm towards the robot per frame, beyond the 8 cm

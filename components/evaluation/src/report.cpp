@@ -16,6 +16,49 @@ namespace {
 
 nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
+constexpr double kDeg = 180.0 / M_PI;
+
+std::string fixed(double v, int digits) {
+  if (!std::isfinite(v)) return "–";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+void row_markdown(const EvaluationResult& r, std::ostringstream& o) {
+  const std::string g = r.group_name.empty() ? "group" : r.group_name;
+  if (!r.row_topic.empty()) {
+    o << "\n## Row lines (" << r.row_topic << " against the field's rows; docs/algorithms/evaluation.md)\n\n"
+      << "Errors = estimate − truth over the valid frames, absolute: lateral offset of the robot from the inter-row "
+         "centre line, heading of the row.\n\n| " << g
+      << " | frames | valid | lateral mean [cm] | lateral RMS [cm] | lateral max [cm] | heading mean [°] | "
+         "heading RMS [°] | heading max [°] | quality |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    auto row = [&](const std::string& name, const RowTally::Cell& c) {
+      o << "| " << name << " | " << c.frames << " | " << c.valid << " | " << fixed(100.0 * c.mean_abs_lateral_m(), 1)
+        << " | " << fixed(100.0 * c.rms_lateral_m(), 1) << " | "
+        << (c.valid > 0 ? fixed(100.0 * c.max_abs_lateral_m, 1) : "–") << " | " << fixed(kDeg * c.mean_abs_heading_rad(), 2)
+        << " | " << fixed(kDeg * c.rms_heading_rad(), 2) << " | "
+        << (c.valid > 0 ? fixed(kDeg * c.max_abs_heading_rad, 2) : "–") << " | " << fixed(c.mean_quality(), 2) << " |\n";
+    };
+    for (const auto& [grp, c] : r.rows.groups()) row(std::to_string(grp), c);
+    row("**all**", r.rows.all());
+  }
+  if (!r.track_topic.empty() && r.odometry.all().frames > 0) {
+    o << "\n## Tracking odometry (" << r.track_topic << " base_pose against the true pose, aligned at the first "
+         "scored frame)\n\n| " << g
+      << " | frames | drift mean [cm] | drift max [cm] | last: along [cm] | last: across [cm] | last: yaw [°] | "
+         "yaw max [°] |\n|---|---:|---:|---:|---:|---:|---:|---:|\n";
+    auto row = [&](const std::string& name, const OdometryTally::Cell& c) {
+      o << "| " << name << " | " << c.frames << " | " << fixed(100.0 * c.mean_distance_m(), 1) << " | "
+        << fixed(100.0 * c.max_distance_m, 1) << " | " << fixed(100.0 * c.last.along_m, 1) << " | "
+        << fixed(100.0 * c.last.across_m, 1) << " | " << fixed(kDeg * c.last.yaw_rad, 2) << " | "
+        << fixed(kDeg * c.max_abs_yaw_rad, 2) << " |\n";
+    };
+    for (const auto& [grp, c] : r.odometry.groups()) row(std::to_string(grp), c);
+    row("**all**", r.odometry.all());
+  }
+}
+
 std::string pct(double v) {
   if (!std::isfinite(v)) return "–";
   char buf[32];
@@ -154,6 +197,31 @@ std::string summary_json(const EvaluationResult& r) {
                          {"plants_with_one_id", r.tracks.plants_with_one_id()},
                          {"id_switches", r.tracks.id_switches()},
                          {"tracks_over_plants", r.tracks.tracks_over_plants()}};
+  }
+  if (!r.track_topic.empty()) {
+    const OdometryTally::Cell& c = r.odometry.all();
+    const bool any = c.frames > 0;
+    j["odometry_drift"] = {{"frames", c.frames},
+                           {"max_m", any ? nlohmann::json(c.max_distance_m) : nlohmann::json(nullptr)},
+                           {"mean_m", number_or_null(c.mean_distance_m())},
+                           {"final_m", any ? nlohmann::json(c.last.distance_m) : nlohmann::json(nullptr)},
+                           {"final_along_m", any ? nlohmann::json(c.last.along_m) : nlohmann::json(nullptr)},
+                           {"final_across_m", any ? nlohmann::json(c.last.across_m) : nlohmann::json(nullptr)},
+                           {"max_yaw_deg", any ? nlohmann::json(c.max_abs_yaw_rad * kDeg) : nlohmann::json(nullptr)},
+                           {"final_yaw_deg", any ? nlohmann::json(c.last.yaw_rad * kDeg) : nlohmann::json(nullptr)}};
+  }
+  if (!r.row_topic.empty()) {
+    const RowTally::Cell& c = r.rows.all();
+    const bool any = c.valid > 0;
+    j["row_lines"] = {{"frames", c.frames},
+                      {"valid", c.valid},
+                      {"lateral_err_mean_cm", number_or_null(100.0 * c.mean_abs_lateral_m())},
+                      {"lateral_err_rms_cm", number_or_null(100.0 * c.rms_lateral_m())},
+                      {"lateral_err_max_cm", any ? nlohmann::json(100.0 * c.max_abs_lateral_m) : nlohmann::json(nullptr)},
+                      {"heading_err_mean_deg", number_or_null(kDeg * c.mean_abs_heading_rad())},
+                      {"heading_err_rms_deg", number_or_null(kDeg * c.rms_heading_rad())},
+                      {"heading_err_max_deg", any ? nlohmann::json(kDeg * c.max_abs_heading_rad) : nlohmann::json(nullptr)},
+                      {"quality_mean", number_or_null(c.mean_quality())}};
   }
   j["paper"] = {{"range_err_lab_beyond_30cm_cm", {{"fused", PaperFigures::kRangeErrLabFusedCm},
                                                   {"lidar", PaperFigures::kRangeErrLabLidarCm},
@@ -299,6 +367,7 @@ std::string report_markdown(const EvaluationResult& r) {
       << " cm.\n";
   }
   if (!r.stalks.empty()) stalk_markdown(r, o);
+  row_markdown(r, o);
   return o.str();
 }
 

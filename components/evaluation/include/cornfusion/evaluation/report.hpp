@@ -9,6 +9,7 @@
 
 #include "cornfusion/evaluation/icp.hpp"
 #include "cornfusion/evaluation/ranging_error.hpp"
+#include "cornfusion/evaluation/row_scoring.hpp"
 #include "cornfusion/evaluation/stalk_scoring.hpp"
 
 namespace cornfusion::evaluation {
@@ -66,6 +67,9 @@ struct EvaluationResult {
   std::vector<StalkSeries> stalks;
   std::string track_topic;  ///< StalkTracks scored for id stability ("" = none)
   TrackTally tracks;
+  OdometryTally odometry;  ///< the track topic's base_pose against the true pose
+  std::string row_topic;   ///< RowLines scored against the field's rows ("" = none)
+  RowTally rows;
 };
 
 /// summary.json: {"scenario", "frames_evaluated", "frames_incomplete", "icp_<label>_pct" per series,
@@ -77,7 +81,11 @@ struct EvaluationResult {
 /// "stalk_groups_clustered_every_frame" / "stalk_groups_total": {<label>: n} over (group, plant) pairs (clustered in
 /// more than half / all of the group's frames), "stalk_plants_clustered" / "stalk_plants_total": {<label>: n}
 /// (plants clustered in at least one frame); with a track topic: "stalk_tracks": {frames, plants,
-/// plants_with_one_id, id_switches, tracks_over_plants}; and "paper": {...}}; NaN values are written as null.
+/// plants_with_one_id, id_switches, tracks_over_plants} and "odometry_drift": {frames, max_m, mean_m, final_m,
+/// final_along_m, final_across_m, max_yaw_deg, final_yaw_deg}; with a row topic: "row_lines": {frames, valid,
+/// lateral_err_mean_cm, lateral_err_rms_cm, lateral_err_max_cm, heading_err_mean_deg, heading_err_rms_deg,
+/// heading_err_max_deg, quality_mean} (errors over the valid frames, absolute values); and "paper": {...}}; NaN
+/// values are written as null.
 std::string summary_json(const EvaluationResult& r);
 
 /// report.md: the tables (per group and overall, ours beside the paper's).
