@@ -18,6 +18,9 @@
 //     FLAG_DEPTH_ONLY).
 // Waiting for the weights (fused mode with weights_topic): a frame waits for the estimate of its stamp; when
 // more than max_pending_frames frames wait, the oldest goes out with the fixed weight (weights_missing).
+// Stable stalk ids (tracks_topic, any mode): a frame also waits for StalkTracking's corn_msgs/StalkTracks of its
+// stamp and sets each stalk's track_id to the track whose stalk_id is the stalk's id (0: not tracked in this
+// frame); a frame pushed out by max_pending_frames without its tracks goes out with track_id 0 (tracks_missing).
 // Rules for bad input (counters; the stage never stops):
 //   extrinsics_missing  no /tf_static path from the input frame to base_frame: the frame is not published
 //                       (frames_dropped); from a cloud's own frame (when it differs): that sensor's points are
@@ -32,6 +35,8 @@
 //   objects_fixed_weight     fused with the fixed lidar_weight although weights_topic is set (FLAG_FIXED_WEIGHT)
 //   weights_missing, weights_unmatched   a frame that went out without its estimate / an estimate whose
 //                            frame had already gone out or never came (dropped after max_pending_frames)
+//   tracks_missing, tracks_unmatched     the same for the StalkTracks of tracks_topic
+//   stalks_untracked         a stalk of a frame with its tracks that no track claims (track_id 0)
 // Also: tf_static_transforms, frames_in, frames_out (+ frames_dropped = frames_in), leaves, stalks.
 #include <cmath>
 #include <cstdint>
@@ -51,6 +56,7 @@
 #include "corn_msgs/msg/MotionEstimate.h"
 #include "corn_msgs/msg/ObjectClass.h"
 #include "corn_msgs/msg/ObjectPointsArray.h"
+#include "corn_msgs/msg/StalkTracks.h"
 #include "cornfusion/common/message_error.hpp"
 #include "cornfusion/common/point_cloud2.hpp"
 #include "cornfusion/common/time.hpp"
@@ -70,6 +76,7 @@ struct ObjectRangingParams {
   std::string mode = "fused";
   double lidar_weight = 0.5;
   std::string weights_topic;
+  std::string tracks_topic;
   int max_pending_frames = 5;
   std::string viewing_origin = "sensor";
   double alpha_radius_m = 0.05;
@@ -87,7 +94,10 @@ struct ObjectRangingParams {
         .range(0.0, 1.0);
     p.field("weights_topic", &P::weights_topic,
             "fused mode: per-object confidence weights (corn_msgs/MotionEstimate, e.g. /fusion/motion); empty = fixed");
-    p.field("max_pending_frames", &P::max_pending_frames, "frames waiting for their weights before the fixed weight")
+    p.field("tracks_topic", &P::tracks_topic,
+            "stable stalk ids (corn_msgs/StalkTracks, e.g. /stalks/tracks) into each stalk's track_id; empty = track_id 0");
+    p.field("max_pending_frames", &P::max_pending_frames,
+            "frames waiting for their weights / tracks before they go out without (fixed weight, track_id 0)")
         .range(1, 100);
     p.field("viewing_origin", &P::viewing_origin,
             "distances from: sensor = the origin of the input's frame (camera), base_link = base_link's origin")
@@ -232,6 +242,11 @@ class ObjectRanging : public runtime::Component {
           p_.weights_topic, runtime::Qos::reliable(),
           [this](std::shared_ptr<const corn_msgs::msg::MotionEstimate> m) { on_weights(std::move(m)); });
     }
+    if (waits_for_tracks()) {
+      subscribe<corn_msgs::msg::StalkTracks>(
+          p_.tracks_topic, runtime::Qos::reliable(),
+          [this](std::shared_ptr<const corn_msgs::msg::StalkTracks> m) { on_tracks(std::move(m)); });
+    }
   }
 
  private:
@@ -251,44 +266,85 @@ class ObjectRanging : public runtime::Component {
 
   using ArrayPtr = std::shared_ptr<const corn_msgs::msg::ObjectPointsArray>;
   using EstimatePtr = std::shared_ptr<const corn_msgs::msg::MotionEstimate>;
+  using TracksPtr = std::shared_ptr<const corn_msgs::msg::StalkTracks>;
+
+  /// A frame and the side inputs of its stamp that have come so far.
+  struct Pending {
+    ArrayPtr objects;
+    EstimatePtr weights;
+    TracksPtr tracks;
+  };
 
   bool waits_for_weights() const { return mode_ == Mode::kFused && !p_.weights_topic.empty(); }
+  bool waits_for_tracks() const { return !p_.tracks_topic.empty(); }
+
+  /// Ranges the frame of `stamp` if it and every side input it waits for are there.
+  void try_complete(int64_t stamp) {
+    const auto it = pending_.find(stamp);
+    if (it == pending_.end()) return;
+    const Pending& f = it->second;
+    if (!f.objects || (waits_for_weights() && !f.weights) || (waits_for_tracks() && !f.tracks)) return;
+    const Pending done = f;
+    pending_.erase(it);
+    range_frame(*done.objects, done.weights.get(), done.tracks.get());
+  }
+
+  /// Bounds the waiting: the oldest frames go out with what they have, side inputs without a frame are dropped.
+  void trim() {
+    std::size_t frames = 0;
+    for (const auto& [stamp, f] : pending_) frames += f.objects ? 1 : 0;
+    while (frames > static_cast<std::size_t>(p_.max_pending_frames)) {
+      auto it = pending_.begin();
+      while (!it->second.objects) ++it;
+      const Pending oldest = it->second;
+      pending_.erase(it);
+      --frames;
+      if (waits_for_weights() && !oldest.weights) count("weights_missing");
+      if (waits_for_tracks() && !oldest.tracks) count("tracks_missing");
+      range_frame(*oldest.objects, oldest.weights.get(), oldest.tracks.get());
+    }
+    while (pending_.size() - frames > static_cast<std::size_t>(p_.max_pending_frames)) {
+      auto it = pending_.begin();
+      while (it->second.objects) ++it;
+      if (it->second.weights) count("weights_unmatched");
+      if (it->second.tracks) count("tracks_unmatched");
+      pending_.erase(it);
+    }
+  }
 
   void on_objects(ArrayPtr in) {
     count("frames_in");
-    if (!waits_for_weights()) {
-      range_frame(*in, nullptr);
+    if (!waits_for_weights() && !waits_for_tracks()) {
+      range_frame(*in, nullptr, nullptr);
       return;
     }
     const int64_t stamp = common::to_nanoseconds(in->header().stamp());
-    if (const auto e = estimates_.find(stamp); e != estimates_.end()) {
-      const EstimatePtr w = e->second;
-      estimates_.erase(e);
-      range_frame(*in, w.get());
-      return;
-    }
-    pending_[stamp] = std::move(in);
-    while (pending_.size() > static_cast<std::size_t>(p_.max_pending_frames)) {
-      count("weights_missing");
-      const ArrayPtr oldest = pending_.begin()->second;
-      pending_.erase(pending_.begin());
-      range_frame(*oldest, nullptr);
-    }
+    pending_[stamp].objects = std::move(in);
+    try_complete(stamp);
+    trim();
   }
 
   void on_weights(EstimatePtr w) {
     const int64_t stamp = common::to_nanoseconds(w->header().stamp());
-    if (const auto f = pending_.find(stamp); f != pending_.end()) {
-      const ArrayPtr in = f->second;
-      pending_.erase(f);
-      range_frame(*in, w.get());
-      return;
+    pending_[stamp].weights = std::move(w);
+    try_complete(stamp);
+    trim();
+  }
+
+  void on_tracks(TracksPtr t) {
+    const int64_t stamp = common::to_nanoseconds(t->header().stamp());
+    pending_[stamp].tracks = std::move(t);
+    try_complete(stamp);
+    trim();
+  }
+
+  /// The stable id of this frame's stalk `stalk_id` (0: no track claims it, or no tracks).
+  static uint32_t track_of(const corn_msgs::msg::StalkTracks* tracks, uint32_t stalk_id) {
+    if (tracks == nullptr) return 0;
+    for (const auto& t : tracks->tracks()) {
+      if (t.stalk_id() != 0 && t.stalk_id() == stalk_id) return t.track_id();
     }
-    estimates_[stamp] = std::move(w);
-    while (estimates_.size() > static_cast<std::size_t>(p_.max_pending_frames)) {
-      count("weights_unmatched");
-      estimates_.erase(estimates_.begin());
-    }
+    return 0;
   }
 
   /// The LiDAR weight of an object from the frame's estimate, or nullopt (use the fixed one).
@@ -305,7 +361,8 @@ class ObjectRanging : public runtime::Component {
     return std::nullopt;
   }
 
-  void range_frame(const corn_msgs::msg::ObjectPointsArray& in, const corn_msgs::msg::MotionEstimate* weights) {
+  void range_frame(const corn_msgs::msg::ObjectPointsArray& in, const corn_msgs::msg::MotionEstimate* weights,
+                   const corn_msgs::msg::StalkTracks* tracks) {
     const std::string& frame = in.header().frame_id();
     const auto T_base_in = tree_.lookup(p_.base_frame, frame);
     if (!T_base_in) {
@@ -346,6 +403,10 @@ class ObjectRanging : public runtime::Component {
           out.leaves().push_back(std::move(f));
           count("leaves");
         } else {
+          if (tracks != nullptr) {
+            f.track_id(track_of(tracks, f.id()));
+            if (f.track_id() == 0) count("stalks_untracked");
+          }
           out.stalks().push_back(std::move(f));
           count("stalks");
         }
@@ -399,8 +460,7 @@ class ObjectRanging : public runtime::Component {
   RangingOptions ro_;
   projection::TransformTree tree_;
   std::set<std::string> warned_frames_;
-  std::map<int64_t, ArrayPtr> pending_;
-  std::map<int64_t, EstimatePtr> estimates_;
+  std::map<int64_t, Pending> pending_;  ///< by stamp: frames and side inputs waiting for each other
   runtime::Publisher<corn_msgs::msg::CornFeatures> out_;
 };
 

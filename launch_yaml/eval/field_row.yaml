@@ -73,7 +73,7 @@ processes:
       - class: cornfusion::ranging::ObjectRanging
         name: ranging_fused
         parameters: {input_topic: /stalks/objects, output_topic: /corn/features, mode: fused,
-                     weights_topic: /fusion/motion, viewing_origin: base_link}
+                     weights_topic: /fusion/motion, tracks_topic: /stalks/tracks, viewing_origin: base_link}
       - class: cornfusion::ranging::ObjectRanging
         name: ranging_lidar
         parameters: {input_topic: /stalks/objects, output_topic: /corn/features_lidar, mode: lidar,

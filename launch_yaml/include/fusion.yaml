@@ -3,7 +3,9 @@
 #   -> ContourScreening -> /fusion/object_points -> StalkClustering -> /stalks/objects (one stalk per plant)
 #   -> MotionFusion -> /fusion/motion (registration per sensor, IMU comparison, confidence weights),
 #                      /fusion/obstacles (fused obstacle cloud)
-#   -> ObjectRanging (fused with the weights of /fusion/motion) -> /corn/features; OverlayPublisher -> /overlay/image.
+#   -> StalkTracking -> /stalks/tracks (stable stalk ids in MotionFusion's odometry), /stalks/rows (row lines)
+#   -> ObjectRanging (fused with the weights of /fusion/motion, stalk ids from /stalks/tracks) -> /corn/features;
+#   OverlayPublisher -> /overlay/image.
 arguments:
   ranging_mode: {default: "fused", description: "fused, lidar or depth"}
   lidar_weight: {default: "0.5", description: "fixed LiDAR weight where a frame has no confidence weights"}
@@ -27,11 +29,15 @@ processes:
       - class: cornfusion::fusion::MotionFusion
         name: motion
         parameters: {fusion_mode: $(arg fusion_mode), method: $(arg registration)}
+      - class: cornfusion::stalks::StalkTracking
+        name: stalk_tracking      # the gates of launch_yaml/eval/field_row.yaml (its comment says why)
+        parameters: {gate_m: 0.12, reassociate_gate_m: 0.18, tentative_max_misses: 3}
       - class: cornfusion::ranging::ObjectRanging
         name: ranging
         parameters:
           input_topic: /stalks/objects
           weights_topic: /fusion/motion
+          tracks_topic: /stalks/tracks   # each stalk's stable id into CornFeature.track_id
           mode: $(arg ranging_mode)
           lidar_weight: $(arg lidar_weight)
           viewing_origin: base_link   # distances as the simulator's truth measures them

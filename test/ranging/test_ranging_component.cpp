@@ -20,6 +20,7 @@
 
 #include "corn_msgs/msg/CornFeatures.h"
 #include "corn_msgs/msg/MotionEstimate.h"
+#include "corn_msgs/msg/StalkTracks.h"
 #include "corn_msgs/msg/ObjectPointsArray.h"
 #include "cornfusion/common/point_cloud2.hpp"
 #include "cornfusion/common/time.hpp"
@@ -136,6 +137,19 @@ class Source : public cornfusion::runtime::Component {
     objects = publisher<corn_msgs::msg::ObjectPointsArray>("/fusion/object_points", Qos::reliable());
     tf = publisher<tf2_msgs::msg::TFMessage>("/tf_static", Qos::latched());
     weights = publisher<corn_msgs::msg::MotionEstimate>("/fusion/motion", Qos::reliable());
+    tracks = publisher<corn_msgs::msg::StalkTracks>("/stalks/tracks", Qos::reliable());
+  }
+  /// A StalkTracking-like message at t: per (track id, this frame's stalk id; 0 = not seen now).
+  static corn_msgs::msg::StalkTracks track_list(int64_t t, const std::vector<std::pair<uint32_t, uint32_t>>& ids) {
+    corn_msgs::msg::StalkTracks m;
+    m.header(header(t, "base_link"));
+    for (const auto& [track, stalk] : ids) {
+      corn_msgs::msg::StalkTrack k;
+      k.track_id(track);
+      k.stalk_id(stalk);
+      m.tracks().push_back(k);
+    }
+    return m;
   }
   /// A MotionFusion-like estimate at t: per (id, LiDAR weight, case).
   static corn_msgs::msg::MotionEstimate estimate(int64_t t, const std::vector<std::tuple<uint32_t, double, uint8_t>>& w) {
@@ -175,6 +189,7 @@ class Source : public cornfusion::runtime::Component {
   Publisher<corn_msgs::msg::ObjectPointsArray> objects;
   Publisher<tf2_msgs::msg::TFMessage> tf;
   Publisher<corn_msgs::msg::MotionEstimate> weights;
+  Publisher<corn_msgs::msg::StalkTracks> tracks;
 };
 
 struct Recorded {
@@ -435,6 +450,48 @@ TEST_F(RangingComponentTest, FramesWhoseEstimateDoesNotComeGoOutWithTheFixedWeig
   for (int i = 0; i < 3; ++i) src_->weights.publish(Source::estimate(kT0 + (10 + i) * 100'000'000, {}));
   ASSERT_TRUE(Container::wait_for([&] { return count("weights_unmatched") == 1; }, std::chrono::seconds(5)));
   EXPECT_EQ(rec_->size(), 1u);
+}
+
+TEST_F(RangingComponentTest, StalksTakeTheirStableIdFromTheTracksOfTheSameStamp) {
+  start({{"weights_topic", std::string("/fusion/motion")}, {"tracks_topic", std::string("/stalks/tracks")},
+         {"max_pending_frames", int64_t{2}}});
+  namespace ow = corn_msgs::msg::ObjectWeight_Constants;
+  const Object l = leaf(1), s = stalk(2);
+  // Points, then tracks, then the estimate: the frame waits for both side inputs.
+  const int64_t t1 = kT0 + 100'000'000;
+  src_->objects.publish(Source::array(t1, {l, s}));
+  src_->tracks.publish(Source::track_list(t1, {{7, s.id}, {4, 0}}));  // track 4 is not seen in this frame
+  ASSERT_TRUE(Container::wait_for([&] { return count("frames_in") == 1; }, std::chrono::seconds(5)));
+  EXPECT_EQ(rec_->size(), 0u);
+  src_->weights.publish(Source::estimate(t1, {{l.id, 0.5, ow::CASE_BOTH}, {s.id, 0.5, ow::CASE_BOTH}}));
+  ASSERT_TRUE(Container::wait_for([&] { return rec_->size() == 1; }, std::chrono::seconds(5)));
+  auto m = rec_->at(0);
+  ASSERT_EQ(m->stalks().size(), 1u);
+  EXPECT_EQ(m->stalks()[0].id(), s.id);
+  EXPECT_EQ(m->stalks()[0].track_id(), 7u);
+  ASSERT_EQ(m->leaves().size(), 1u);
+  EXPECT_EQ(m->leaves()[0].track_id(), 0u);  // leaves are not tracked
+  // Tracks that claim no stalk of the frame: track_id 0, counted.
+  const int64_t t2 = kT0 + 200'000'000;
+  src_->weights.publish(Source::estimate(t2, {}));
+  src_->tracks.publish(Source::track_list(t2, {{7, 0}}));
+  src_->objects.publish(Source::array(t2, {s}));
+  ASSERT_TRUE(Container::wait_for([&] { return rec_->size() == 2; }, std::chrono::seconds(5)));
+  EXPECT_EQ(rec_->at(1)->stalks().at(0).track_id(), 0u);
+  EXPECT_EQ(count("stalks_untracked"), 1u);
+  // Tracks that never come: the frame is pushed out by newer ones with track_id 0 (tracks_missing), weights kept.
+  for (int i = 3; i <= 5; ++i) {
+    const int64_t t = kT0 + i * 100'000'000;
+    src_->weights.publish(Source::estimate(t, {{s.id, 0.9, ow::CASE_BOTH}}));
+    src_->objects.publish(Source::array(t, {s}));
+  }
+  ASSERT_TRUE(Container::wait_for([&] { return rec_->size() == 3; }, std::chrono::seconds(5)));
+  m = rec_->at(2);
+  EXPECT_EQ(cc::to_nanoseconds(m->header().stamp()), kT0 + 300'000'000);
+  EXPECT_EQ(m->stalks().at(0).track_id(), 0u);
+  EXPECT_EQ(m->stalks().at(0).lidar_weight(), 0.9);
+  EXPECT_EQ(count("tracks_missing"), 1u);
+  EXPECT_EQ(count("weights_missing"), 0u);
 }
 
 TEST_F(RangingComponentTest, ViewingOriginBaseLinkMeasuresFromBaseLink) {
