@@ -30,6 +30,19 @@ namespace cc = cornfusion::common;
 namespace cs = cornfusion::sim;
 
 /// The leaves and stalks of the ground-truth instance image with at least `min_pixels`, as outer contours.
+/// The simulated camera's pinhole model, as ContourScreening builds it from CameraInfo.
+cp::CameraModel camera_model_of(const cs::Simulation& sim) {
+  const cs::PinholeIntrinsics& k = sim.camera()->intrinsics();
+  cc::CameraIntrinsics ci;
+  ci.width = static_cast<uint32_t>(k.width);
+  ci.height = static_cast<uint32_t>(k.height);
+  ci.fx_px = k.fx_px;
+  ci.fy_px = k.fy_px;
+  ci.cx_px = k.cx_px;
+  ci.cy_px = k.cy_px;
+  return cp::make_camera_model(ci);
+}
+
 cc::InstanceSet truth_instances(const cs::Simulation& sim, const cv::Mat& instance_id, int min_pixels) {
   cc::InstanceSet set;
   set.image_width = instance_id.cols;
@@ -86,15 +99,7 @@ TEST(ProjectionOnTheSimulator, ScreenedLidarPointsBelongToTheirObjects) {
   // Camera frame 0 (t = 0) and LiDAR sweep 0 (stamped with its start, t = 0): the pair FusionSync makes.
   const cs::CameraShot shot = sim.camera_frame(0);
   const cs::LidarSweep sweep = sim.lidar_sweep(0);
-  const cs::PinholeIntrinsics& k = sim.camera()->intrinsics();
-  cc::CameraIntrinsics ci;
-  ci.width = static_cast<uint32_t>(k.width);
-  ci.height = static_cast<uint32_t>(k.height);
-  ci.fx_px = k.fx_px;
-  ci.fy_px = k.fy_px;
-  ci.cx_px = k.cx_px;
-  ci.cy_px = k.cy_px;
-  const cp::CameraModel cam = cp::make_camera_model(ci);
+  const cp::CameraModel cam = camera_model_of(sim);
   const cc::InstanceSet instances = truth_instances(sim, shot.frame.instance_id, 150);
   ASSERT_GE(instances.instances.size(), 5u);
 
@@ -183,15 +188,7 @@ TEST(ProjectionOnTheSimulator, DepthGateDropsWhatAWideContourLetsIn) {
   cs::Simulation sim(sp);
   const cs::CameraShot shot = sim.camera_frame(0);
   const cs::LidarSweep sweep = sim.lidar_sweep(0);
-  const cs::PinholeIntrinsics& k = sim.camera()->intrinsics();
-  cc::CameraIntrinsics ci;
-  ci.width = static_cast<uint32_t>(k.width);
-  ci.height = static_cast<uint32_t>(k.height);
-  ci.fx_px = k.fx_px;
-  ci.fy_px = k.fy_px;
-  ci.cx_px = k.cx_px;
-  ci.cy_px = k.cy_px;
-  const cp::CameraModel cam = cp::make_camera_model(ci);
+  const cp::CameraModel cam = camera_model_of(sim);
   cc::InstanceSet wide = truth_instances(sim, shot.frame.instance_id, 150);
   const cv::Mat disc = cv::getStructuringElement(cv::MORPH_ELLIPSE, {17, 17});
   const cv::Mat grow = cv::getStructuringElement(cv::MORPH_RECT, {5, 5});
@@ -300,15 +297,7 @@ TEST(ProjectionOnTheSimulator, LeafNearerThanTheDepthNearLimitGetsNoBackgroundPo
   const cs::LidarSweep sweep = sim.lidar_sweep(sweep_k);
   ASSERT_EQ(shot.t_ns, sweep.t_start_ns);
   ASSERT_EQ(shot.state.site, 1u);
-  const cs::PinholeIntrinsics& k = sim.camera()->intrinsics();
-  cc::CameraIntrinsics ci;
-  ci.width = static_cast<uint32_t>(k.width);
-  ci.height = static_cast<uint32_t>(k.height);
-  ci.fx_px = k.fx_px;
-  ci.fy_px = k.fy_px;
-  ci.cx_px = k.cx_px;
-  ci.cy_px = k.cy_px;
-  const cp::CameraModel cam = cp::make_camera_model(ci);
+  const cp::CameraModel cam = camera_model_of(sim);
 
   // The scene: one leaf in view, at the image border; all of it nearer than the D435's 0.3 m (no depth), and
   // no LiDAR beam hits it (the LiDAR's leaf returns are outside the camera's view).
