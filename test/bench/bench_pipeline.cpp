@@ -28,7 +28,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -55,6 +54,7 @@
 #include "cornfusion/runtime/parameters.hpp"
 #include "cornfusion/runtime/registry.hpp"
 #include "cornfusion/segmentation/oracle.hpp"
+#include "cornfusion/segmentation/segmenter_params.hpp"
 #include "cornfusion/segmentation/yolo_segmenter.hpp"
 #include "cornfusion/sim/simulation.hpp"
 #include "cornfusion/stalks/fill_dbscan.hpp"
@@ -111,43 +111,6 @@ const runtime::ParamValues* parameters_of(const runtime::LaunchDescription& laun
     }
   }
   return nullptr;
-}
-
-/// Number of a ParamValue (int or double), or nullopt.
-std::optional<double> number(const runtime::ParamValue& v) {
-  if (const auto* d = std::get_if<double>(&v)) return *d;
-  if (const auto* i = std::get_if<int64_t>(&v)) return static_cast<double>(*i);
-  return std::nullopt;
-}
-
-/// The oracle parameters the Segmenter builds from its parameters (segmentation/component.cpp, oracle()).
-segmentation::OracleParams oracle_of(const runtime::ParamValues& values) {
-  using O = segmentation::OracleParams;
-  const std::map<std::string, std::function<void(O&, double)>> set = {
-      {"leaf_fragment_probability", [](O& o, double v) { o.leaf_fragment_probability = v; }},
-      {"edge_on_width_px", [](O& o, double v) { o.edge_on_width_px = v; }},
-      {"saturation_level", [](O& o, double v) { o.saturation_level = static_cast<int>(v); }},
-      {"stalk_split_probability", [](O& o, double v) { o.stalk_split_probability = v; }},
-      {"leaf_occlusion_split_probability", [](O& o, double v) { o.leaf_occlusion_split_probability = v; }},
-      {"boundary_jitter_px", [](O& o, double v) { o.boundary_jitter_px = v; }},
-      {"jitter_scale_px", [](O& o, double v) { o.jitter_scale_px = v; }},
-      {"min_area_px", [](O& o, double v) { o.min_area_px = v; }},
-      {"small_area_px", [](O& o, double v) { o.small_area_px = v; }},
-      {"small_miss_probability", [](O& o, double v) { o.small_miss_probability = v; }},
-      {"miss_probability", [](O& o, double v) { o.miss_probability = v; }},
-      {"class_confusion_probability", [](O& o, double v) { o.class_confusion_probability = v; }},
-      {"score_mean", [](O& o, double v) { o.score_mean = v; }},
-      {"score_sigma", [](O& o, double v) { o.score_sigma = v; }},
-  };
-  O o;
-  for (const auto& [k, v] : values) {
-    if (const auto it = set.find(k); it != set.end()) {
-      if (const auto x = number(v)) it->second(o, *x);
-    } else if (k == "publish_masks") {
-      o.masks = std::get<bool>(v);
-    }
-  }
-  return o;
 }
 
 /// The parameters of `values` that aggregate P declares (a component's own wiring keys left out), built.
@@ -207,7 +170,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   sim::SimulationParams sp = runtime::ParamBinder<sim::SimulationParams>().build(*sim_values);
-  const segmentation::OracleParams op = oracle_of(*seg_values);
+  const segmentation::OracleParams op = runtime::ParamBinder<segmentation::SegmenterParams>().build(*seg_values).oracle();
   uint64_t seed = 1;
   for (const auto& [k, v] : *seg_values) {
     if (k == "seed") seed = static_cast<uint64_t>(std::get<int64_t>(v));

@@ -17,7 +17,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <functional>
 #include <iostream>
 #include <map>
 #include <sstream>
@@ -38,6 +37,7 @@
 #include "cornfusion/leaf_postprocess/overlap_check.hpp"
 #include "cornfusion/runtime/parameters.hpp"
 #include "cornfusion/segmentation/oracle.hpp"
+#include "cornfusion/segmentation/segmenter_params.hpp"
 #include "cornfusion/sim/simulation.hpp"
 
 using namespace cornfusion;
@@ -52,29 +52,6 @@ constexpr const char* kUsage =
     "  with key=value (oracle parameters) changed, and the post-processing parameters with masks.key=value,\n"
     "  merge.key=value, overlap.key=value. Without --variant: one, 'launch'. name:=value sets launch arguments\n"
     "  (seed:=2, segmentation_params:=FILE). --links CSV writes LeafMerge's candidate pairs of every variant.\n";
-
-/// An oracle parameter by name, as a setter from a double.
-using Setter = std::function<void(segmentation::OracleParams&, double)>;
-const std::map<std::string, Setter>& setters() {
-  using O = segmentation::OracleParams;
-  static const std::map<std::string, Setter> s = {
-      {"leaf_fragment_probability", [](O& o, double v) { o.leaf_fragment_probability = v; }},
-      {"edge_on_width_px", [](O& o, double v) { o.edge_on_width_px = v; }},
-      {"saturation_level", [](O& o, double v) { o.saturation_level = static_cast<int>(v); }},
-      {"stalk_split_probability", [](O& o, double v) { o.stalk_split_probability = v; }},
-      {"leaf_occlusion_split_probability", [](O& o, double v) { o.leaf_occlusion_split_probability = v; }},
-      {"boundary_jitter_px", [](O& o, double v) { o.boundary_jitter_px = v; }},
-      {"jitter_scale_px", [](O& o, double v) { o.jitter_scale_px = v; }},
-      {"min_area_px", [](O& o, double v) { o.min_area_px = v; }},
-      {"small_area_px", [](O& o, double v) { o.small_area_px = v; }},
-      {"small_miss_probability", [](O& o, double v) { o.small_miss_probability = v; }},
-      {"miss_probability", [](O& o, double v) { o.miss_probability = v; }},
-      {"class_confusion_probability", [](O& o, double v) { o.class_confusion_probability = v; }},
-      {"score_mean", [](O& o, double v) { o.score_mean = v; }},
-      {"score_sigma", [](O& o, double v) { o.score_sigma = v; }},
-  };
-  return s;
-}
 
 const runtime::ParamValues* parameters_of(const runtime::LaunchDescription& launch, const std::string& cls) {
   for (const auto& p : launch.processes) {
@@ -97,23 +74,9 @@ T get(const runtime::ParamValues& values, const std::string& name, T fallback) {
   return fallback;
 }
 
-/// The oracle parameters of the launch file's Segmenter (defaults where it does not set them).
-segmentation::OracleParams oracle_of(const runtime::ParamValues& values) {
-  segmentation::OracleParams o;
-  for (const auto& [name, set] : setters()) {
-    for (const auto& [k, v] : values) {
-      if (k != name) continue;
-      if (const auto* d = std::get_if<double>(&v)) set(o, *d);
-      if (const auto* i = std::get_if<int64_t>(&v)) set(o, static_cast<double>(*i));
-    }
-  }
-  o.masks = get<bool>(values, "publish_masks", o.masks);
-  return o;
-}
-
 struct Variant {
   std::string name;
-  std::vector<std::pair<std::string, double>> changes;   ///< oracle parameters
+  std::vector<std::pair<std::string, std::string>> changes;  ///< Segmenter (oracle) parameters
   std::vector<std::pair<std::string, std::string>> post;  ///< "merge.radius_px" -> "4"
 };
 
@@ -166,12 +129,10 @@ Variant parse_variant(const std::string& text) {
       v.post.emplace_back(key, item.substr(eq + 1));
       continue;
     }
-    if (setters().count(key) == 0) throw tools::UsageError("variant '" + v.name + "': no oracle parameter '" + key + "'");
-    try {
-      v.changes.emplace_back(key, std::stod(item.substr(eq + 1)));
-    } catch (const std::exception&) {
-      throw tools::UsageError("variant '" + v.name + "': '" + item + "' has no number");
+    if (runtime::ParamBinder<segmentation::SegmenterParams>().schema().find(key) == nullptr) {
+      throw tools::UsageError("variant '" + v.name + "': no oracle parameter '" + key + "'");
     }
+    v.changes.emplace_back(key, item.substr(eq + 1));
   }
   return v;
 }
@@ -253,7 +214,6 @@ int run(tools::Args& args) {
     return tools::kExitUsage;
   }
   const sim::SimulationParams sp = runtime::ParamBinder<sim::SimulationParams>().build(*sim_values);
-  const segmentation::OracleParams base = oracle_of(*seg_values);
   const uint64_t seed = static_cast<uint64_t>(get<int64_t>(*seg_values, "seed", 1));
   evaluation::IcpParams icp;
   icp.min_visible_px = static_cast<int>(get<int64_t>(*eval_values, "icp_min_visible_px", icp.min_visible_px));
@@ -316,8 +276,9 @@ int run(tools::Args& args) {
                "|---|---:|---:|---|---|---:|---|---|---|---:|\n";
   for (const Variant& v : variants) {
     const auto v0 = std::chrono::steady_clock::now();
-    segmentation::OracleParams op = base;
-    for (const auto& [key, value] : v.changes) setters().at(key)(op, value);
+    const segmentation::OracleParams op = runtime::ParamBinder<segmentation::SegmenterParams>()
+                                              .build(with_changes<segmentation::SegmenterParams>(*seg_values, "", v.changes))
+                                              .oracle();
     const auto mpp = runtime::ParamBinder<leaf_postprocess::MaskPostprocessParams>().build(
         with_changes<leaf_postprocess::MaskPostprocessParams>(mask_values, "masks.", v.post));
     const auto lmp = runtime::ParamBinder<leaf_postprocess::LeafMergeParams>().build(
