@@ -2,6 +2,7 @@
 // against Embree rays over the default field; near-plane handling, watertight edges, updates.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -230,6 +231,60 @@ TEST(SimRaster, SharedEdgesLeaveNoCracks) {
   for (std::size_t i = 0; i < hits.size(); ++i) ASSERT_EQ(hits[i].instance_id, 1u) << "pixel " << i;
 }
 
+/// A closed box of half size h around c, its 12 triangles wound outward.
+void closed_box(const Eigen::Vector3f& c, float h, std::vector<Eigen::Vector3f>* v, std::vector<std::array<uint32_t, 3>>* t) {
+  for (int k = 0; k < 8; ++k)
+    v->push_back(c + h * Eigen::Vector3f((k & 1) != 0 ? 1.0f : -1.0f, (k & 2) != 0 ? 1.0f : -1.0f, (k & 4) != 0 ? 1.0f : -1.0f));
+  // Per face its corners in order round the face; the winding is fixed below.
+  const uint32_t faces[6][4] = {{0, 1, 3, 2}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 3, 7, 5}};
+  for (const auto& f : faces) {
+    for (const std::array<uint32_t, 3>& tri : {std::array<uint32_t, 3>{f[0], f[1], f[2]}, std::array<uint32_t, 3>{f[0], f[2], f[3]}}) {
+      const Eigen::Vector3f a = (*v)[tri[0]], b = (*v)[tri[1]], d = (*v)[tri[2]];
+      const bool outward = (b - a).cross(d - a).dot((a + b + d) / 3.0f - c) > 0.0f;
+      t->push_back(outward ? tri : std::array<uint32_t, 3>{tri[0], tri[2], tri[1]});
+    }
+  }
+}
+
+TEST(SimRaster, ClosedMeshesSkipOnlyTheirBackFaces) {
+  // A closed box 3 m in front of the camera and a wall behind it.
+  std::vector<Eigen::Vector3f> box_v;
+  std::vector<std::array<uint32_t, 3>> box_t;
+  closed_box({0.2f, -0.1f, 3.0f}, 0.5f, &box_v, &box_t);
+  std::vector<std::array<uint32_t, 3>> inward = box_t;
+  for (auto& t : inward) std::swap(t[1], t[2]);
+  const std::vector<Eigen::Vector3f> wall_v{{-50, -50, 10}, {50, -50, 10}, {0, 50, 10}};
+  const std::vector<std::array<uint32_t, 3>> wall_t{{0, 1, 2}};
+  // Per pixel: 100 x object + triangle, or -1.
+  auto seen = [&](const std::vector<std::array<uint32_t, 3>>& box, bool closed) {
+    TriangleRaster r;
+    r.set_object(0, box_v, box, closed);
+    r.set_object(1, wall_v, wall_t);
+    r.commit();
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::AngleAxisd(0.2, Eigen::Vector3d(1, 2, 0).normalized()).toRotationMatrix();
+    const PinholeView view = small_view(T);
+    std::vector<uint32_t> keys(static_cast<std::size_t>(view.width * view.height));
+    EXPECT_TRUE(r.render(view, 50.0f, keys.data()));
+    std::vector<int> out;
+    for (uint32_t k : keys) out.push_back(k == TriangleRaster::kNoKey ? -1 : static_cast<int>(100 * r.slot(k).object + r.slot(k).triangle));
+    return out;
+  };
+  // Wound outward and seen from outside: the same triangle at every pixel with and without culling.
+  const std::vector<int> all = seen(box_t, false);
+  EXPECT_EQ(seen(box_t, true), all);
+  const auto box_px = std::count_if(all.begin(), all.end(), [](int k) { return k >= 0 && k < 100; });
+  EXPECT_GT(box_px, 1000);
+  EXPECT_GT(std::count(all.begin(), all.end(), 100), 1000);  // the wall
+  // Wound inward (against the contract) the near faces count as back faces and are skipped: the box's
+  // pixels show its far faces, so the culling is really on.
+  const std::vector<int> culled = seen(inward, true);
+  EXPECT_EQ(seen(inward, false), all);
+  std::ptrdiff_t moved = 0;
+  for (std::size_t i = 0; i < all.size(); ++i) moved += all[i] >= 0 && all[i] < 100 && culled[i] != all[i];
+  EXPECT_GT(moved, box_px * 9 / 10);
+}
+
 TEST(SimRaster, OddImageSizesMatchRays) {
   // Rows that are not a multiple of 4 pixels (the raster pads them) and tiny images, on the default field.
   for (const auto& [w, h] : std::vector<std::pair<int, int>>{{157, 101}, {3, 2}, {1, 1}, {642, 5}}) {
@@ -310,6 +365,73 @@ TEST(SimShadowMap, AgreesWithShadowRaysOnTheDefaultField) {
   // Another sun direction: no map for it, so the rays answer (exactly).
   const Eigen::Vector3f other = Eigen::Vector3f(-0.5f, 0.2f, 0.8f).normalized();
   EXPECT_EQ(shadow_agreement(default_scene(), view_of(cam, camera_pose(5.0)), other), 1.0);
+}
+
+/// The default field's bounding box and its meshes in a TriangleRaster (object k = mesh k).
+Eigen::AlignedBox3f field_box() {
+  Eigen::AlignedBox3f box;
+  box.setEmpty();
+  for (const TriangleMesh& m : mesh_field(default_field()))
+    for (const auto& p : m.vertices_world) box.extend(p);
+  return box;
+}
+
+const TriangleRaster& default_raster() {
+  static const TriangleRaster raster = [] {
+    TriangleRaster r;
+    const std::vector<TriangleMesh> meshes = mesh_field(default_field());
+    for (std::size_t k = 0; k < meshes.size(); ++k)
+      r.set_object(static_cast<uint32_t>(k), meshes[k].vertices_world, meshes[k].triangles);
+    r.commit();
+    return r;
+  }();
+  return raster;
+}
+
+TEST(SimShadowMap, RasterisedMapHasTheRayCastFirstHits) {
+  const Eigen::Vector3f sun = Illumination{}.sun_direction_world.normalized().cast<float>();
+  const Eigen::AlignedBox3f box = field_box();
+  const SunShadowMap by_rays(default_scene(), sun, box);
+  const SunShadowMap by_raster(default_raster(), sun, box);
+  ASSERT_EQ(by_raster.width(), by_rays.width());
+  ASSERT_EQ(by_raster.height(), by_rays.height());
+  std::size_t texels = 0, hit_differs = 0, both = 0, off_10um = 0, off_1mm = 0;
+  for (int j = 0; j < by_rays.height(); ++j) {
+    for (int i = 0; i < by_rays.width(); ++i) {
+      const float a = by_rays.first_hit(i, j), b = by_raster.first_hit(i, j);
+      ++texels;
+      const bool ha = std::isfinite(a), hb = std::isfinite(b);
+      if (ha != hb) {
+        ++hit_differs;
+        continue;
+      }
+      if (!ha) continue;
+      ++both;
+      off_10um += std::fabs(a - b) > 1e-5f;
+      off_1mm += std::fabs(a - b) > 1e-3f;
+    }
+  }
+  // Measured over the default field: 2 of 5.7M texels hit on one side only (lines through a
+  // vertex or edge), 2182 of 1.66M hits more than 10 um apart and 32 more than 1 mm (lines on or next
+  // to an edge between two triangles at different heights: Embree and the raster pick different ones).
+  EXPECT_GT(both, texels / 5);
+  EXPECT_LE(hit_differs, texels / 100000);
+  EXPECT_LE(off_1mm, both / 10000);
+  EXPECT_LE(off_10um, both / 250);
+  // The camera's shadow rays get the same answers from both maps.
+  const RgbdCamera cam{CameraParams{}};
+  std::size_t rays = 0, same = 0;
+  for (double t : {0.0, 11.0, 21.0}) {
+    std::vector<Eigen::Vector3f> so, normals;
+    shadow_rays(default_scene(), view_of(cam, camera_pose(t)), sun, &so, &normals);
+    std::vector<SunShadowMap::Answer> a(so.size()), b(so.size());
+    by_rays.query(so.data(), normals.data(), so.size(), 1000.0f, a.data());
+    by_raster.query(so.data(), normals.data(), so.size(), 1000.0f, b.data());
+    for (std::size_t i = 0; i < so.size(); ++i) same += a[i] == b[i];
+    rays += so.size();
+  }
+  // Measured: 711500 of 711506.
+  EXPECT_GE(static_cast<double>(same), 0.9999 * static_cast<double>(rays));
 }
 
 TEST(SimShadowMap, BatchQueriesAnswerAsSingleOnes) {

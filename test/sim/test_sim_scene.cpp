@@ -2,6 +2,7 @@
 // exact hit geometry and labels, parameter validation.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <functional>
@@ -588,6 +589,46 @@ INSTANTIATE_TEST_SUITE_P(
                       BadParam{"soil_cell_m", [](FieldParams& p) { p.soil_cell_m = 1e-5; }},
                       BadParam{"soil_clod_density_per_m2", [](FieldParams& p) { p.soil_clod_density_per_m2 = -1.0; }},
                       BadParam{"soil_clod_radius_m.max", [](FieldParams& p) { p.soil_clod_radius_m = {0.05, 0.01}; }}));
+
+/// Nearest point to p on the polyline `axis`.
+Eigen::Vector3d nearest_on_axis(const std::vector<Eigen::Vector3d>& axis, const Eigen::Vector3d& p) {
+  Eigen::Vector3d best = axis.front();
+  for (std::size_t k = 0; k + 1 < axis.size(); ++k) {
+    const Eigen::Vector3d d = axis[k + 1] - axis[k];
+    const double t = std::clamp((p - axis[k]).dot(d) / d.squaredNorm(), 0.0, 1.0);
+    const Eigen::Vector3d q = axis[k] + t * d;
+    if ((q - p).squaredNorm() < (best - p).squaredNorm()) best = q;
+  }
+  return best;
+}
+
+TEST(SimMesh, StalksAreClosedTubesWoundOutward) {
+  // What TriangleMesh::outward_closed promises the raster (it skips such meshes' back faces).
+  const Field f = generate_field(small_params());
+  for (const Plant& pl : f.plants) {
+    const TriangleMesh m = mesh_stalk(pl.stalk, pl.plant_id);
+    ASSERT_TRUE(m.outward_closed);
+    const std::vector<Eigen::Vector3d>& axis = pl.stalk.axis_world;
+    const Eigen::Vector3d top_dir = (axis.back() - axis[axis.size() - 2]).normalized();
+    for (const auto& t : m.triangles) {
+      const Eigen::Vector3d a = m.vertices_world[t[0]].cast<double>(), b = m.vertices_world[t[1]].cast<double>(),
+                            d = m.vertices_world[t[2]].cast<double>();
+      const Eigen::Vector3d n = (b - a).cross(d - a);
+      const bool cap = (a - axis.back()).norm() < 1e-6;  // the cap's fan starts at the top axis vertex
+      const Eigen::Vector3d c = (a + b + d) / 3.0;
+      const Eigen::Vector3d out = cap ? top_dir : Eigen::Vector3d(c - nearest_on_axis(axis, c));
+      ASSERT_GT(n.dot(out), 0.0) << "plant " << pl.plant_id;
+    }
+    EXPECT_TRUE(transformed(m, Eigen::Isometry3d(Eigen::Translation3d(1, 2, 0))).outward_closed);
+    MeshParams open;
+    open.stalk_top_cap = false;
+    EXPECT_FALSE(mesh_stalk(pl.stalk, pl.plant_id, open).outward_closed);
+    const TriangleMesh leaf = mesh_leaf(pl.leaves.front(), pl.plant_id);
+    EXPECT_FALSE(leaf.outward_closed);
+    EXPECT_FALSE(merge({m, leaf}).outward_closed);
+    EXPECT_TRUE(merge({m, m}).outward_closed);
+  }
+}
 
 TEST(SimMesh, BadMeshParamsThrowNamingTheField) {
   const Field f = generate_field(small_params());

@@ -45,6 +45,7 @@ void TriangleMesh::append(const TriangleMesh& other) {
     *this = other;
     return;
   }
+  outward_closed = outward_closed && other.outward_closed;
   if (normals_world.empty() != other.normals_world.empty())
     fail("TriangleMesh::append: one mesh has vertex normals and the other has none");
   const auto base = u32(vertices_world.size());
@@ -157,6 +158,9 @@ TriangleMesh mesh_stalk(const Stalk& stalk, uint32_t plant_id, const MeshParams&
     }
   }
   label(m, 0, stalk.instance_id, kClassStalk, plant_id);
+  // Sides wound outward ((b - a) x (d - a) ~ the ring's radial direction), the cap towards the top;
+  // without the cap the tube is open at the top (a sheath): its inside can be seen.
+  m.outward_closed = params.stalk_top_cap;
   return m;
 }
 

@@ -239,7 +239,7 @@ inline void transform_vertices(const float* wx, const float* wy, const float* wz
 }  // namespace
 
 void TriangleRaster::set_object(uint32_t object, const std::vector<Eigen::Vector3f>& vertices,
-                                const std::vector<std::array<uint32_t, 3>>& triangles) {
+                                const std::vector<std::array<uint32_t, 3>>& triangles, bool closed) {
   if (object >= 0x80000000u) throw std::invalid_argument("TriangleRaster::set_object: object id must be < 2^31");
   if (objects_.size() <= object) objects_.resize(static_cast<std::size_t>(object) + 1);
   for (const auto& t : triangles) {
@@ -286,6 +286,7 @@ void TriangleRaster::set_object(uint32_t object, const std::vector<Eigen::Vector
         continue;
       }
       Chunk c;
+      c.cull_back_faces = closed;
       c.vertex_begin = static_cast<uint32_t>(o.vertices.size());
       c.key_begin = static_cast<uint32_t>(o.triangles.size());
       std::sort(index.begin() + static_cast<std::ptrdiff_t>(r.begin), index.begin() + static_cast<std::ptrdiff_t>(r.end));
@@ -504,6 +505,13 @@ bool TriangleRaster::render(const PinholeView& view, float max_range_m, uint32_t
         v0 = std::max(std::min(std::min(vlo[a], vlo[b]), vlo[d]), 0);
         v1 = std::min(std::max(std::max(vhi[a], vhi[b]), vhi[d]), H - 1);
         if ((u0 > u1) | (v0 > v1)) continue;
+        if (c.cull_back_faces) {
+          // Facing away: det(va, vb, vd) > 0, i.e. a positive signed area in pixel coordinates (fx, fy >
+          // 0, all corners in front). Only where the area clearly exceeds the rounding of u and v.
+          const float ab_u = cu[b] - cu[a], ab_v = cv[b] - cv[a], ad_u = cu[d] - cu[a], ad_v = cv[d] - cv[a];
+          const float area = ab_u * ad_v - ad_u * ab_v;
+          if (area > 1e-3f * (std::fabs(ab_u) + std::fabs(ab_v)) * (std::fabs(ad_u) + std::fabs(ad_v)) + 1e-4f) continue;
+        }
       } else {
         const int in_front = (cz_[a] > kNearZ) + (cz_[b] > kNearZ) + (cz_[d] > kNearZ);
         if (in_front == 0) continue;
@@ -601,6 +609,80 @@ bool TriangleRaster::render(const PinholeView& view, float max_range_m, uint32_t
         float z;
         std::memcpy(&z, q + l, sizeof z);
         out[g + l] = z < min_iz ? kNoKey : q[4 + l];
+      }
+    }
+  }
+  return true;
+}
+
+bool TriangleRaster::render_parallel(const ParallelGrid& grid, int i0, int i1, int j0, int j1, float* heights) const {
+  if (!committed_) return false;
+  const auto w = static_cast<std::size_t>(std::max(i1 - i0, 0));
+  const auto h = static_cast<std::size_t>(std::max(j1 - j0, 0));
+  std::fill(heights, heights + w * h, -std::numeric_limits<float>::infinity());
+  if (w == 0 || h == 0) return true;
+  // Grid coordinates: line (i, j) at x = i, y = j; s = d . p (larger: hit first).
+  const Eigen::Vector3d e1 = grid.e1.cast<double>() / static_cast<double>(grid.texel_m);
+  const Eigen::Vector3d e2 = grid.e2.cast<double>() / static_cast<double>(grid.texel_m);
+  const Eigen::Vector3d d = grid.d.cast<double>();
+  const double x0 = static_cast<double>(grid.a0) / static_cast<double>(grid.texel_m) + 0.5;
+  const double y0 = static_cast<double>(grid.b0) / static_cast<double>(grid.texel_m) + 0.5;
+  const double x_lo = i0, x_hi = i1 - 1, y_lo = j0, y_hi = j1 - 1;
+  std::vector<double> gx(max_chunk_vertices_), gy(max_chunk_vertices_), gs(max_chunk_vertices_);
+  for (const Chunk& c : chunks_) {
+    double bx0 = std::numeric_limits<double>::infinity(), bx1 = -bx0, by0 = bx0, by1 = -bx0;
+    for (int k = 0; k < 8; ++k) {
+      const Eigen::Vector3d p((k & 1) != 0 ? c.hi.x() : c.lo.x(), (k & 2) != 0 ? c.hi.y() : c.lo.y(),
+                              (k & 4) != 0 ? c.hi.z() : c.lo.z());
+      const double x = p.dot(e1) - x0, y = p.dot(e2) - y0;
+      bx0 = std::min(bx0, x);
+      bx1 = std::max(bx1, x);
+      by0 = std::min(by0, y);
+      by1 = std::max(by1, y);
+    }
+    if (bx1 < x_lo - 1.0 || bx0 > x_hi + 1.0 || by1 < y_lo - 1.0 || by0 > y_hi + 1.0) continue;
+    for (uint32_t k = 0; k < c.vertex_count; ++k) {
+      const std::size_t q = c.vertex_begin + k;
+      const Eigen::Vector3d p(vx_[q], vy_[q], vz_[q]);
+      gx[k] = p.dot(e1) - x0;
+      gy[k] = p.dot(e2) - y0;
+      gs[k] = p.dot(d);
+    }
+    for (uint32_t t = 0; t < c.key_count; ++t) {
+      const std::array<uint16_t, 3>& corner = corners_[c.key_begin + t];
+      const uint16_t a = corner[0], b = corner[1], e = corner[2];
+      const double xa = gx[a], ya = gy[a], xb = gx[b], yb = gy[b], xe = gx[e], ye = gy[e];
+      const double det = (xb - xa) * (ye - ya) - (xe - xa) * (yb - ya);
+      if (!(std::fabs(det) > 0.0) || !std::isfinite(det)) continue;  // edge-on along d, degenerate or not finite
+      const int u0 = std::max(i0, static_cast<int>(std::ceil(std::min(std::min(xa, xb), xe))));
+      const int u1 = std::min(i1 - 1, static_cast<int>(std::floor(std::max(std::max(xa, xb), xe))));
+      const int v0 = std::max(j0, static_cast<int>(std::ceil(std::min(std::min(ya, yb), ye))));
+      const int v1 = std::min(j1 - 1, static_cast<int>(std::floor(std::max(std::max(ya, yb), ye))));
+      if (u0 > u1 || v0 > v1) continue;
+      // Edge functions E_pq(x, y) = (y_p - y_q) x + (x_q - x_p) y + (x_p y_q - x_q y_p): E_qp is
+      // exactly -E_pq, so a line on a shared edge meets both triangles. Inside: sign * E >= 0.
+      const double sign = det < 0.0 ? -1.0 : 1.0;
+      const double A[3] = {sign * (yb - ye), sign * (ye - ya), sign * (ya - yb)};
+      const double B[3] = {sign * (xe - xb), sign * (xa - xe), sign * (xb - xa)};
+      const double C[3] = {sign * (xb * ye - xe * yb), sign * (xe * ya - xa * ye), sign * (xa * yb - xb * ya)};
+      // s on the triangle's plane, clamped to its corners' range (no overshoot at the edges).
+      const double sa = gs[a], sb = gs[b], se = gs[e];
+      const double ds_dx = ((sb - sa) * (ye - ya) - (se - sa) * (yb - ya)) / det;
+      const double ds_dy = ((xb - xa) * (se - sa) - (xe - xa) * (sb - sa)) / det;
+      const double s_lo = std::min(std::min(sa, sb), se), s_hi = std::max(std::max(sa, sb), se);
+      for (int v = v0; v <= v1; ++v) {
+        const double y = v;
+        const double r0 = B[0] * y + C[0], r1 = B[1] * y + C[1], r2 = B[2] * y + C[2];
+        const double sr = sa + ds_dy * (y - ya);
+        const std::size_t row = static_cast<std::size_t>(v - j0) * w;
+        for (int u = u0; u <= u1; ++u) {
+          const double x = u;
+          if (A[0] * x + r0 >= 0.0 && A[1] * x + r1 >= 0.0 && A[2] * x + r2 >= 0.0) {
+            const auto sv = static_cast<float>(std::clamp(sr + ds_dx * (x - xa), s_lo, s_hi));
+            float& out = heights[row + static_cast<std::size_t>(u - i0)];
+            out = std::max(out, sv);
+          }
+        }
       }
     }
   }

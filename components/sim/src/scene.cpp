@@ -234,6 +234,14 @@ struct EmbreeScene::Impl {
     }
   }
 
+  /// A shadow map along `direction` over the bounds: rasterised from the raster's triangles where
+  /// there is one (the same first hits as rays up to float rounding, 3.4x fewer instructions), else by
+  /// rays.
+  std::shared_ptr<SunShadowMap> build_map(const RayCaster& self, const Eigen::Vector3f& direction) const {
+    if (options.raster) return std::make_shared<SunShadowMap>(raster, direction, bounds, options.shadow_map);
+    return std::make_shared<SunShadowMap>(self, direction, bounds, options.shadow_map);
+  }
+
   /// A miss as cast() reports it.
   static void miss(float max_range, RayHit& hit) {
     hit.hit = false;
@@ -434,7 +442,7 @@ EmbreeScene::EmbreeScene(const std::vector<TriangleMesh>& meshes, const EmbreeSc
       for (uint32_t iid : m.instance_ids) s.by_instance[iid] = std::numeric_limits<unsigned>::max();
     }
     s.triangles += m.triangle_count();
-    if (options.raster) s.raster.set_object(id, m.vertices_world, m.triangles);
+    if (options.raster) s.raster.set_object(id, m.vertices_world, m.triangles, m.outward_closed);
     s.bounds.extend(g.box);
     s.geometries.push_back(std::move(g));
   }
@@ -522,7 +530,7 @@ void EmbreeScene::update_object(uint32_t instance_id, const TriangleMesh& mesh) 
   s.triangles += mesh.triangle_count();
   s.commit();
   if (s.options.raster) {
-    s.raster.set_object(id, mesh.vertices_world, mesh.triangles);
+    s.raster.set_object(id, mesh.vertices_world, mesh.triangles, mesh.outward_closed);
     s.commit_raster();
   }
   // The shadow map: re-cast over the old and new object (the scene is committed), or drop it when the
@@ -530,7 +538,11 @@ void EmbreeScene::update_object(uint32_t instance_id, const TriangleMesh& mesh) 
   if (s.map) {
     if (s.map->covers(changed)) {
       auto updated = std::make_shared<SunShadowMap>(*s.map);
-      updated->update(*this, changed);
+      if (s.options.raster) {
+        updated->update(s.raster, changed);
+      } else {
+        updated->update(*this, changed);
+      }
       s.map = std::move(updated);
     } else {
       s.map.reset();
@@ -636,7 +648,7 @@ void EmbreeScene::prepare_shadow_map(const Eigen::Vector3f& direction_world) {
   if (!(direction_world.allFinite() && direction_world.squaredNorm() > 0.0f))
     throw std::invalid_argument("EmbreeScene::prepare_shadow_map: direction_world must be finite and non-zero");
   if (!(s.options.shadow_map.texel_m > 0.0f) || s.bounds.isEmpty()) return;
-  auto map = std::make_shared<SunShadowMap>(*this, direction_world, s.bounds, s.options.shadow_map);
+  auto map = s.build_map(*this, direction_world);
   std::lock_guard<std::mutex> lock(s.map_mutex);
   s.map = std::move(map);
   s.map_direction = direction_world;
@@ -663,7 +675,7 @@ void EmbreeScene::occluded_parallel(const Eigen::Vector3f& direction_world, cons
       !s.bounds.isEmpty()) {
     std::lock_guard<std::mutex> lock(s.map_mutex);
     if (!s.map) {
-      s.map = std::make_shared<SunShadowMap>(*this, direction_world, s.bounds, s.options.shadow_map);
+      s.map = s.build_map(*this, direction_world);
       s.map_direction = direction_world;
     }
     if (s.map_direction == direction_world) map = s.map;

@@ -16,12 +16,24 @@ namespace cornfusion::sim {
 SunShadowMap::SunShadowMap(const RayCaster& scene, const Eigen::Vector3f& direction_world,
                            const Eigen::AlignedBox3f& bounds_world, const ShadowMapParams& params)
     : params_(params), bounds_(bounds_world) {
+  init(direction_world, bounds_world);
+  cast_rect(scene, 0, nx_, 0, ny_);
+}
+
+SunShadowMap::SunShadowMap(const TriangleRaster& raster, const Eigen::Vector3f& direction_world,
+                           const Eigen::AlignedBox3f& bounds_world, const ShadowMapParams& params)
+    : params_(params), bounds_(bounds_world) {
+  init(direction_world, bounds_world);
+  raster_rect(raster, 0, nx_, 0, ny_);
+}
+
+void SunShadowMap::init(const Eigen::Vector3f& direction_world, const Eigen::AlignedBox3f& bounds_world) {
   const float n = direction_world.norm();
   if (!(std::isfinite(n) && n > 0.0f)) throw std::invalid_argument("SunShadowMap: direction_world must be finite and non-zero");
   if (bounds_world.isEmpty()) throw std::invalid_argument("SunShadowMap: bounds_world is empty");
-  if (!(params.texel_m > 0.0f)) throw std::invalid_argument("SunShadowMap: ShadowMapParams.texel_m must be > 0");
+  if (!(params_.texel_m > 0.0f)) throw std::invalid_argument("SunShadowMap: ShadowMapParams.texel_m must be > 0");
   d_ = direction_world / n;
-  inv_texel_ = 1.0f / params.texel_m;
+  inv_texel_ = 1.0f / params_.texel_m;
   // Map axes: e1 horizontal (perpendicular to d and z) unless d is vertical.
   const Eigen::Vector3f helper = std::fabs(d_.z()) < 0.9f ? Eigen::Vector3f::UnitZ() : Eigen::Vector3f::UnitX();
   e1_ = helper.cross(d_).normalized();
@@ -36,7 +48,7 @@ SunShadowMap::SunShadowMap(const RayCaster& scene, const Eigen::Vector3f& direct
     s_lo = std::min(s_lo, c.dot(d_));
     s_hi = std::max(s_hi, c.dot(d_));
   }
-  const float t = params.texel_m;
+  const float t = params_.texel_m;
   const double nx = std::ceil(static_cast<double>(a_hi - a_lo) / static_cast<double>(t)) + 2.0;
   const double ny = std::ceil(static_cast<double>(b_hi - b_lo) / static_cast<double>(t)) + 2.0;
   if (!(nx * ny <= static_cast<double>(1u << 28)))
@@ -53,7 +65,36 @@ SunShadowMap::SunShadowMap(const RayCaster& scene, const Eigen::Vector3f& direct
   Block none;
   std::fill(std::begin(none.s), std::end(none.s), -std::numeric_limits<float>::infinity());
   blocks_.assign(blocks, none);
-  cast_rect(scene, 0, nx_, 0, ny_);
+}
+
+void SunShadowMap::raster_rect(const TriangleRaster& raster, int i0, int i1, int j0, int j1) {
+  if (i0 >= i1 || j0 >= j1) return;
+  TriangleRaster::ParallelGrid grid;
+  grid.e1 = e1_;
+  grid.e2 = e2_;
+  grid.d = d_;
+  grid.a0 = a0_;
+  grid.b0 = b0_;
+  grid.texel_m = params_.texel_m;
+  // In strips of rows (a small buffer that stays in cache and is not faulted in afresh).
+  constexpr int kStrip = 64;
+  const auto w = static_cast<std::size_t>(i1 - i0);
+  thread_local std::vector<float> heights;
+  heights.resize(w * kStrip);
+  // What a ray from s_top_ reaching s_span_ sees (the raster has no such limit).
+  const float s_end = s_top_ - s_span_;
+  for (int jb = j0; jb < j1; jb += kStrip) {
+    const int je = std::min(j1, jb + kStrip);
+    if (!raster.render_parallel(grid, i0, i1, jb, je, heights.data()))
+      throw std::invalid_argument("SunShadowMap: the raster has uncommitted changes");
+    for (int j = jb; j < je; ++j) {
+      const std::size_t row = static_cast<std::size_t>(j - jb) * w;
+      for (int i = i0; i < i1; ++i) {
+        const float s = heights[row + static_cast<std::size_t>(i - i0)];
+        at(index(i, j)) = s > s_end && s < s_top_ ? s : -std::numeric_limits<float>::infinity();
+      }
+    }
+  }
 }
 
 void SunShadowMap::cast_rect(const RayCaster& scene, int i0, int i1, int j0, int j1) {
@@ -86,8 +127,7 @@ void SunShadowMap::cast_rect(const RayCaster& scene, int i0, int i1, int j0, int
   }
 }
 
-void SunShadowMap::update(const RayCaster& scene, const Eigen::AlignedBox3f& box_world) {
-  if (box_world.isEmpty()) return;
+void SunShadowMap::texel_rect(const Eigen::AlignedBox3f& box_world, int* i0, int* i1, int* j0, int* j1) const {
   float a_lo = std::numeric_limits<float>::infinity(), a_hi = -a_lo, b_lo = a_lo, b_hi = -a_lo;
   for (int k = 0; k < 8; ++k) {
     const Eigen::Vector3f c = box_world.corner(static_cast<Eigen::AlignedBox3f::CornerType>(k));
@@ -97,11 +137,24 @@ void SunShadowMap::update(const RayCaster& scene, const Eigen::AlignedBox3f& box
     b_hi = std::max(b_hi, c.dot(e2_));
   }
   const float t = params_.texel_m;
-  const int i0 = std::clamp(static_cast<int>(std::floor((a_lo - a0_) / t)) - 1, 0, nx_);
-  const int i1 = std::clamp(static_cast<int>(std::ceil((a_hi - a0_) / t)) + 1, 0, nx_);
-  const int j0 = std::clamp(static_cast<int>(std::floor((b_lo - b0_) / t)) - 1, 0, ny_);
-  const int j1 = std::clamp(static_cast<int>(std::ceil((b_hi - b0_) / t)) + 1, 0, ny_);
+  *i0 = std::clamp(static_cast<int>(std::floor((a_lo - a0_) / t)) - 1, 0, nx_);
+  *i1 = std::clamp(static_cast<int>(std::ceil((a_hi - a0_) / t)) + 1, 0, nx_);
+  *j0 = std::clamp(static_cast<int>(std::floor((b_lo - b0_) / t)) - 1, 0, ny_);
+  *j1 = std::clamp(static_cast<int>(std::ceil((b_hi - b0_) / t)) + 1, 0, ny_);
+}
+
+void SunShadowMap::update(const RayCaster& scene, const Eigen::AlignedBox3f& box_world) {
+  if (box_world.isEmpty()) return;
+  int i0 = 0, i1 = 0, j0 = 0, j1 = 0;
+  texel_rect(box_world, &i0, &i1, &j0, &j1);
   cast_rect(scene, i0, i1, j0, j1);
+}
+
+void SunShadowMap::update(const TriangleRaster& raster, const Eigen::AlignedBox3f& box_world) {
+  if (box_world.isEmpty()) return;
+  int i0 = 0, i1 = 0, j0 = 0, j1 = 0;
+  texel_rect(box_world, &i0, &i1, &j0, &j1);
+  raster_rect(raster, i0, i1, j0, j1);
 }
 
 SunShadowMap::Answer SunShadowMap::query(const Eigen::Vector3f& origin, const Eigen::Vector3f& m,

@@ -23,6 +23,11 @@ struct TriangleMesh {
   std::vector<uint32_t> instance_ids;  ///< per triangle
   std::vector<uint8_t> object_classes; ///< per triangle: kClassSoil / kClassLeaf / kClassStalk
   std::vector<uint32_t> plant_ids;     ///< per triangle, 0 = soil
+  /// Seen only from outside: every triangle is wound outward ((v1 - v0) x (v2 - v0) points out) and no
+  /// camera ray meets a back face before a front face (a closed tube; mesh_stalk()'s open bottom lies
+  /// below the soil). Lets the camera's raster skip the back faces (TriangleRaster::set_object()).
+  /// append() keeps it only where both meshes have it; transformed() keeps it (a rigid motion).
+  bool outward_closed = false;
 
   std::size_t triangle_count() const { return triangles.size(); }
   bool empty() const { return triangles.empty(); }
@@ -48,8 +53,9 @@ double stalk_tessellation_error_m(double radius_m, int sides);
 
 /// Tapered tube along the stalk axis: one n-gon ring per axis vertex, perpendicular to the local axis
 /// direction, ring vertices on the circle of that vertex's radius (rotation-minimising frames, no twist).
-/// Labels: stalk.instance_id, kClassStalk, plant_id. @throws std::invalid_argument on a malformed stalk
-/// (fewer than 2 vertices, radius count mismatch, non-positive radius, repeated vertices).
+/// Labels: stalk.instance_id, kClassStalk, plant_id; outward_closed with the top cap (sides and cap wound
+/// outward). @throws std::invalid_argument on a malformed stalk (fewer than 2 vertices, radius count
+/// mismatch, non-positive radius, repeated vertices).
 TriangleMesh mesh_stalk(const Stalk& stalk, uint32_t plant_id, const MeshParams& params = {});
 
 /// The blade swept along the midrib. At each midrib vertex, at arc length t ∈ [0, w] from the midrib

@@ -13,7 +13,9 @@
 // Objects are split into chunks of at most 64 nearby triangles whose bounding boxes are culled
 // against the view frustum; chunks are drawn near to far and skipped, as are single triangles, where
 // a coarse depth buffer (4 x 4 pixel tiles) shows them hidden. SSE2 where available (scalar code
-// otherwise: the same results). Cost over the default field: ~12-18 ms per 640 x 480 view.
+// otherwise: the same results). Back faces of closed objects (set_object()) are skipped. Cost over the
+// default field: ~12-18 ms per 640 x 480 view. render_parallel() rasterises the same triangles along
+// parallel lines (a sun shadow map's first hits, shadow_map.hpp).
 //
 // Same inputs, same keys: the raster is deterministic.
 #pragma once
@@ -43,10 +45,13 @@ class TriangleRaster {
   static constexpr uint32_t kNoKey = RasterCaster::kMissKey;
 
   /// Sets (replaces) object `object`'s triangles (chunked now); empty `triangles` removes it. Takes
-  /// effect at commit().
+  /// effect at commit(). `closed`: no view sees the object's back faces first (a closed surface with
+  /// its triangles wound outward, (v1 - v0) x (v2 - v0) pointing out, seen from outside:
+  /// TriangleMesh::outward_closed), so render() skips triangles that clearly face away from the view
+  /// (the same keys: the front faces cover those rays); false: every triangle counts (sheets).
   /// @throws std::invalid_argument if object >= 2^31 or an index is >= vertices.size().
   void set_object(uint32_t object, const std::vector<Eigen::Vector3f>& vertices,
-                  const std::vector<std::array<uint32_t, 3>>& triangles);
+                  const std::vector<std::array<uint32_t, 3>>& triangles, bool closed = false);
 
   /// Makes the objects set since the last commit() visible to render(); keys from earlier render()
   /// calls are invalid afterwards. Cost: O(total triangles) (the flat tables are rebuilt).
@@ -58,6 +63,25 @@ class TriangleRaster {
   ///         commit(), or a triangle passes within 1 mm of the optical centre.
   /// @pre keys points to width * height elements.
   bool render(const PinholeView& view, float max_range_m, uint32_t* keys) const;
+
+  /// A grid of parallel lines (a shadow map's): line (i, j) runs along -d through
+  /// (a0 + (i + 1/2) texel) e1 + (b0 + (j + 1/2) texel) e2; e1, e2, d orthonormal.
+  struct ParallelGrid {
+    Eigen::Vector3f e1 = Eigen::Vector3f::UnitX();
+    Eigen::Vector3f e2 = Eigen::Vector3f::UnitY();
+    Eigen::Vector3f d = Eigen::Vector3f::UnitZ();
+    float a0 = 0.0f, b0 = 0.0f, texel_m = 1.0f;
+  };
+
+  /// The first hit of every line (i, j) of `grid` in [i0, i1) x [j0, j1) coming from +d, by
+  /// rasterising the triangles orthographically (no rays): heights[(j - j0) * (i1 - i0) + (i - i0)] =
+  /// the largest d . p over the triangles' points p on that line, -infinity where none is. Coverage is
+  /// decided at the line in double precision (a line on an edge shared by two triangles meets both);
+  /// triangles seen edge-on along d are skipped (a ray would graze them). The heights are a ray
+  /// caster's up to float rounding (~1e-6 m) and ties at triangle edges.
+  /// @return false (heights untouched) if set_object() was called since the last commit().
+  /// @pre heights points to (i1 - i0) * (j1 - j0) elements; i0 <= i1, j0 <= j1.
+  bool render_parallel(const ParallelGrid& grid, int i0, int i1, int j0, int j1, float* heights) const;
 
   /// The triangle of a key from render(). @pre key < slot_count().
   Slot slot(uint32_t key) const { return slots_[key]; }
@@ -72,6 +96,7 @@ class TriangleRaster {
     uint32_t vertex_count = 0;
     uint32_t key_begin = 0;  ///< into corners_ and slots_
     uint32_t key_count = 0;
+    bool cull_back_faces = false;  ///< set_object(closed)
   };
   /// One object's chunks, with chunk-relative vertex and key ranges.
   struct Object {

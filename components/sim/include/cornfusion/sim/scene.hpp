@@ -46,8 +46,8 @@ struct EmbreeSceneOptions {
   bool raster = true;
   /// The sun shadow map behind occluded_parallel() (shadow_map.hpp); texel_m = 0: no map (shadow
   /// rays). The map covers the scene's bounding box (4 bytes per texel: ~23 MB at 4 mm over the
-  /// default field) and is built on the first occluded_parallel() call (or by prepare_shadow_map()),
-  /// ~0.3 s there.
+  /// default field) and is built on the first occluded_parallel() call (or by prepare_shadow_map()):
+  /// rasterised from the raster's triangles with options.raster (~0.13 s there), else by rays (~0.3 s).
   ShadowMapParams shadow_map;
 };
 
@@ -59,6 +59,7 @@ struct EmbreeSceneOptions {
 /// update_object(): the raster's copy of the object is replaced (its flat tables are rebuilt: a few ms
 /// over the default field), and the map's texels over the old and the new object are re-cast (the map
 /// is dropped, to be rebuilt on next use, when the object leaves the bounding box it was built for).
+/// The raster skips the back faces of meshes marked TriangleMesh::outward_closed (mesh_stalk()'s).
 ///
 /// Thread safety: cast(), occluded(), rasterize(), resolve() and occluded_parallel() may run
 /// concurrently from several threads; update_object() and prepare_shadow_map() must not run
@@ -111,7 +112,7 @@ class EmbreeScene final : public RayCaster, public RasterCaster {
                          const Eigen::Vector3f* receiver_normals_world, std::size_t n, float max_range_m,
                          uint8_t* blocked) const override;
 
-  /// (Re)builds the shadow map for `direction_world` now (~0.3 s over the default field at 4 mm).
+  /// (Re)builds the shadow map for `direction_world` now (~0.13 s over the default field at 4 mm).
   /// No-op if options.shadow_map.texel_m is 0.
   /// @throws std::invalid_argument if the direction is not finite and non-zero.
   void prepare_shadow_map(const Eigen::Vector3f& direction_world);

@@ -1,7 +1,9 @@
 // A shadow map along one fixed direction (the sun's): an orthographic grid of rays cast through a scene
-// against that direction, covering the scene's bounding box, each storing how far along the direction
-// its first hit lies. It answers "is the ray from p along the direction blocked?" without casting it
-// where the answer is clear, and says "don't know" where it is not (the caller then casts the ray).
+// against that direction (or, the same first hits up to float rounding, its triangles rasterised along
+// it: TriangleRaster::render_parallel()), covering the scene's bounding box, each storing how far along
+// the direction its first hit lies. It answers "is the ray from p along the direction blocked?" without
+// casting it where the answer is clear, and says "don't know" where it is not (the caller then casts
+// the ray).
 //
 // A query looks at the 2 x 2 texel lines around p. Each line's first hit is compared with the plane
 // through p parallel to the receiving surface (normal m, on the side facing the direction): a hit
@@ -24,6 +26,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "cornfusion/sim/raster.hpp"
 #include "cornfusion/sim/ray_caster.hpp"
 
 namespace cornfusion::sim {
@@ -50,6 +53,14 @@ class SunShadowMap {
   SunShadowMap(const RayCaster& scene, const Eigen::Vector3f& direction_world, const Eigen::AlignedBox3f& bounds_world,
                const ShadowMapParams& params = {});
 
+  /// The same map from the triangles of `raster` (TriangleRaster::render_parallel(): no rays; 0.57 G
+  /// instead of 1.93 G instructions over the default field; the first hits agree with the rays' up to
+  /// float rounding and ties at triangle edges: test_sim_raster).
+  /// `raster` must hold what the scene the rays would be cast through holds.
+  /// @throws std::invalid_argument as above, or if `raster` has uncommitted changes.
+  SunShadowMap(const TriangleRaster& raster, const Eigen::Vector3f& direction_world,
+               const Eigen::AlignedBox3f& bounds_world, const ShadowMapParams& params = {});
+
   /// The (unit) direction the map was built for.
   const Eigen::Vector3f& direction() const { return d_; }
   const Eigen::AlignedBox3f& bounds() const { return bounds_; }
@@ -61,6 +72,13 @@ class SunShadowMap {
 
   /// Re-casts the texels whose lines pass through `box_world` (after the scene changed inside it).
   void update(const RayCaster& scene, const Eigen::AlignedBox3f& box_world);
+  /// The same from `raster`'s triangles (see the constructor). @throws std::invalid_argument if
+  /// `raster` has uncommitted changes.
+  void update(const TriangleRaster& raster, const Eigen::AlignedBox3f& box_world);
+
+  /// Texel (i, j)'s first hit along the direction (d . p), -infinity where its line meets nothing.
+  /// @pre 0 <= i < width(), 0 <= j < height().
+  float first_hit(int i, int j) const { return at(index(i, j)); }
 
   /// See the file comment. `origin` is the shadow ray's origin (already lifted off the surface),
   /// `receiver_normal` the unit surface normal on the side facing the direction; a ray longer than
@@ -73,7 +91,12 @@ class SunShadowMap {
              float max_range_m, Answer* answers) const;
 
  private:
+  /// The grid over bounds_world along direction_world (every texel: no hit). @throws as the constructors.
+  void init(const Eigen::Vector3f& direction_world, const Eigen::AlignedBox3f& bounds_world);
+  /// The texel rectangle [i0, i1) x [j0, j1) whose lines may pass through `box_world`.
+  void texel_rect(const Eigen::AlignedBox3f& box_world, int* i0, int* i1, int* j0, int* j1) const;
   void cast_rect(const RayCaster& scene, int i0, int i1, int j0, int j1);
+  void raster_rect(const TriangleRaster& raster, int i0, int i1, int j0, int j1);
   /// Texel (i, j): 4 x 4 texel blocks of one cache line each (a query's 2 x 2 texels mostly fall in
   /// one), row-major within and between blocks.
   std::size_t column_offset(int i) const {
