@@ -27,8 +27,18 @@
 //   bad_transform              a /tf_static entry that is not a rigid transform (ignored)
 //   time_reset, interval_gap   a stamp not after the previous frame's / more than max_interval_s after it
 // Also: tf_static_transforms, imu_slices_in, frames_in, frames_out, registration_<sensor>_<status>, sensor_<sensor>_<state>, fusion_<case>.
+// Gyro bias (gyro_bias_mode estimate_stationary, GyroBiasEstimator): a frame's interval is integrated with the
+//   estimate from the samples before it; then its samples, in stamp order, go to the estimator, its interval
+//   marked moving when the registration moved faster than zupt_max_registered_speed_mps. Counters set to the
+//   estimator's state after every frame (values, not sums): gyro_bias_<x|y|z>_pos_urad_s / _neg_urad_s (the estimate: one of the two is 0),
+//   gyro_bias_<x|y|z>_sigma_urad_s (its standard error), gyro_bias_estimated (0: still gyro_bias_rad_s),
+//   gyro_bias_stationary (the newest window), gyro_bias_windows_<stationary|moving|used|gap|no_accel|too_few>,
+//   gyro_bias_windows_marked_moving (moving by the registration alone: zupt_max_registered_speed_mps),
+//   gyro_bias_stationary_periods, gyro_bias_non_finite_samples; summed: imu_slices_without_accel.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <deque>
 #include <map>
 #include <memory>
@@ -54,7 +64,7 @@
 
 namespace cornfusion::fusion {
 
-struct MotionFusionStageParams : MotionFusionParams {
+struct MotionFusionStageParams : MotionFusionParams, GyroBiasParams {
   std::string input_topic = "/stalks/objects";
   std::string imu_topic = "/fusion/sync/imu";
   std::string output_topic = "/fusion/motion";
@@ -62,11 +72,13 @@ struct MotionFusionStageParams : MotionFusionParams {
   std::string base_frame = "base_link";
   int max_pending_frames = 3;
   int max_imu_slices = 50;
+  double zupt_max_registered_speed_mps = 0.03;  ///< faster registered frames mark their interval moving; 0 = off
 
   template <typename B>
   static void describe(B& p) {
     using P = MotionFusionStageParams;
     common::describe_base<P, MotionFusionParams>(p);
+    common::describe_base<P, GyroBiasParams>(p);
     p.field("input_topic", &P::input_topic, "screened object points (corn_msgs/ObjectPointsArray)");
     p.field("imu_topic", &P::imu_topic, "FusionSync's IMU slice per reference stamp (PointCloud2 table)");
     p.field("output_topic", &P::output_topic, "per-frame motion, sensor errors and weights (corn_msgs/MotionEstimate)");
@@ -77,6 +89,10 @@ struct MotionFusionStageParams : MotionFusionParams {
     p.field("max_imu_slices", &P::max_imu_slices,
             "IMU slices kept for frames not processed yet (the slices' subscription may run ahead of the frames')")
         .range(2, 10000);
+    p.field("zupt_max_registered_speed_mps", &P::zupt_max_registered_speed_mps,
+            "gyro bias: a frame whose registered translation is faster is no stand, whatever the IMU shows "
+            "(0 = IMU only) [m/s]")
+        .range(0.0, 100.0);
   }
 };
 
@@ -153,6 +169,10 @@ class MotionFusion : public runtime::Component {
 
   explicit MotionFusion(const runtime::ComponentContext& ctx)
       : Component(ctx), p_(params<Params>()), fusion_(p_) {
+    if (p_.gyro_bias_mode == "estimate_stationary") {
+      const auto& b = p_.gyro_bias_rad_s;
+      bias_.emplace(p_, Eigen::Vector3d(b[0], b[1], b[2]));
+    }
     out_ = publisher<corn_msgs::msg::MotionEstimate>(p_.output_topic, runtime::Qos::reliable());
     obstacles_out_ = publisher<sensor_msgs::msg::PointCloud2>(p_.obstacles_topic, runtime::Qos::reliable());
     subscribe<tf2_msgs::msg::TFMessage>("/tf_static", runtime::Qos::latched(),
@@ -216,8 +236,10 @@ class MotionFusion : public runtime::Component {
     }
   }
 
-  /// Gyro samples (absolute stamps) of the slices in (previous, stamp]; counts an unreadable slice.
-  std::vector<GyroSample> gyro_samples(int64_t previous_ns, int64_t stamp_ns, bool& have_slice, std::string& imu_frame) {
+  /// Gyro samples (absolute stamps) of the slices in (previous, stamp]; counts an unreadable slice. `readings`:
+  /// the same samples with the accelerometer where the slice has ax, ay, az (for the bias estimator).
+  std::vector<GyroSample> gyro_samples(int64_t previous_ns, int64_t stamp_ns, bool& have_slice, std::string& imu_frame,
+                                       std::vector<ImuReading>& readings) {
     std::vector<GyroSample> out;
     have_slice = false;
     for (auto it = slices_.upper_bound(previous_ns); it != slices_.end() && it->first <= stamp_ns; ++it) {
@@ -225,12 +247,23 @@ class MotionFusion : public runtime::Component {
       try {
         const common::PointCloud2View v(*it->second);
         const auto &t = v.field("time_offset_s"), &wx = v.field("wx"), &wy = v.field("wy"), &wz = v.field("wz");
+        const common::FieldView *ax = v.find("ax"), *ay = v.find("ay"), *az = v.find("az");
+        const bool with_accel = ax && ay && az;
+        if (!with_accel && bias_ && v.size() > 0) count("imu_slices_without_accel");
+        std::vector<ImuReading> slice_readings;
         for (std::size_t i = 0; i < v.size(); ++i) {
           GyroSample g;
           g.stamp_s = 1e-9 * static_cast<double>(it->first) + v.value(t, i);
           g.angular_velocity_rad_s = Eigen::Vector3d(v.value(wx, i), v.value(wy, i), v.value(wz, i));
           out.push_back(g);
+          ImuReading r;
+          r.stamp_s = g.stamp_s;
+          r.angular_velocity_rad_s = g.angular_velocity_rad_s;
+          r.has_accel = with_accel;
+          if (with_accel) r.specific_force_mps2 = Eigen::Vector3d(v.value(*ax, i), v.value(*ay, i), v.value(*az, i));
+          slice_readings.push_back(r);
         }
+        readings.insert(readings.end(), slice_readings.begin(), slice_readings.end());
         if (!it->second->header().frame_id().empty()) imu_frame = it->second->header().frame_id();
       } catch (const common::MessageError& e) {
         count(std::string("malformed_imu_") + common::to_string(e.code()));
@@ -281,7 +314,15 @@ class MotionFusion : public runtime::Component {
     bool have_slice = false;
     std::string imu_frame;
     const int64_t previous_ns = previous_ns_.value_or(stamp_ns);
-    if (previous_ns_ && *previous_ns_ < stamp_ns) f.gyro = gyro_samples(previous_ns, stamp_ns, have_slice, imu_frame);
+    std::vector<ImuReading> readings;
+    if (previous_ns_ && *previous_ns_ < stamp_ns) {
+      f.gyro = gyro_samples(previous_ns, stamp_ns, have_slice, imu_frame, readings);
+    }
+    // The gyro bias: the estimate from the samples before this interval.
+    if (bias_) {
+      if (previous_ns_ && *previous_ns_ >= stamp_ns) bias_->restart_stream();  // time went back
+      f.gyro_bias_rad_s = bias_->bias_rad_s();
+    }
     if (previous_ns_ && *previous_ns_ < stamp_ns && !have_slice) {
       count("imu_missing");
       logger().warn("no IMU slice for the frame at " + std::to_string(stamp_ns) + " ns: no gyro comparison");
@@ -295,6 +336,19 @@ class MotionFusion : public runtime::Component {
       }
     }
     const FrameFusionResult r = fusion_.process(f);
+    if (bias_) {
+      // The registration saw the rig move: the interval is no stand (the IMU cannot tell constant velocity).
+      const double dt_s = r.has_previous ? f.stamp_s - r.previous_stamp_s : 0.0;
+      if (p_.zupt_max_registered_speed_mps > 0.0 && r.motion_state == MotionState::kRegistered && dt_s > 0.0 &&
+          r.motion.translation().norm() > p_.zupt_max_registered_speed_mps * dt_s) {
+        bias_->mark_moving(r.previous_stamp_s, f.stamp_s);
+      }
+      // A slice's table is ascending; consecutive slices share their bracketing sample (skipped as repeated).
+      std::stable_sort(readings.begin(), readings.end(),
+                       [](const ImuReading& a, const ImuReading& b) { return a.stamp_s < b.stamp_s; });
+      bias_->add(readings);
+      publish_bias_state();
+    }
     previous_ns_ = stamp_ns;
     // Slices up to this frame are used.
     slices_.erase(slices_.begin(), slices_.upper_bound(stamp_ns));
@@ -372,6 +426,48 @@ class MotionFusion : public runtime::Component {
     return cloud;
   }
 
+  /// Sets the counter `name` to `value` (counters add modulo 2^64, so adding the difference sets it).
+  void set_value(const std::string& name, uint64_t value) {
+    uint64_t& last = values_[name];
+    count(name, value - last);
+    last = value;
+  }
+
+  void publish_bias_state() {
+    const GyroBiasState& s = bias_->state();
+    const auto urad = [](double v) { return static_cast<uint64_t>(std::llround(std::min(std::abs(v), 1e3) * 1e6)); };
+    const char* axes[3] = {"x", "y", "z"};
+    for (int i = 0; i < 3; ++i) {
+      const double b = s.bias_rad_s[i];
+      set_value(std::string("gyro_bias_") + axes[i] + "_pos_urad_s", b > 0.0 ? urad(b) : 0);
+      set_value(std::string("gyro_bias_") + axes[i] + "_neg_urad_s", b < 0.0 ? urad(b) : 0);
+      set_value(std::string("gyro_bias_") + axes[i] + "_sigma_urad_s", urad(s.standard_error_rad_s[i]));
+    }
+    set_value("gyro_bias_estimated", s.estimated ? 1 : 0);
+    set_value("gyro_bias_stationary", s.stationary ? 1 : 0);
+    set_value("gyro_bias_windows_stationary", s.windows_stationary);
+    set_value("gyro_bias_windows_moving", s.windows_moving);
+    set_value("gyro_bias_windows_used", s.windows_used);
+    set_value("gyro_bias_windows_gap", s.windows_gap);
+    set_value("gyro_bias_windows_no_accel", s.windows_no_accel);
+    set_value("gyro_bias_windows_too_few", s.windows_too_few);
+    set_value("gyro_bias_windows_marked_moving", s.windows_marked_moving);
+    set_value("gyro_bias_stationary_periods", s.stationary_periods);
+    set_value("gyro_bias_non_finite_samples", s.num_non_finite);
+    // At the end of a stationary period that updated the estimate: the estimate, once.
+    if (!s.stationary && s.windows_used != logged_windows_) {
+      logged_windows_ = s.windows_used;
+      char line[256];
+      std::snprintf(line, sizeof line,
+                    "gyro bias estimate after %zu stationary windows in %zu periods: [%.1f, %.1f, %.1f] urad/s, "
+                    "standard error [%.1f, %.1f, %.1f]",
+                    s.windows_used, s.stationary_periods, 1e6 * s.bias_rad_s.x(), 1e6 * s.bias_rad_s.y(),
+                    1e6 * s.bias_rad_s.z(), 1e6 * s.standard_error_rad_s.x(), 1e6 * s.standard_error_rad_s.y(),
+                    1e6 * s.standard_error_rad_s.z());
+      logger().info(line);
+    }
+  }
+
   void missing_extrinsics(const std::string& target, const std::string& source) {
     count("extrinsics_missing");
     if (warned_.insert(target + "<-" + source).second) {
@@ -381,6 +477,9 @@ class MotionFusion : public runtime::Component {
 
   Params p_;
   FrameFusion fusion_;
+  std::optional<GyroBiasEstimator> bias_;  ///< gyro_bias_mode estimate_stationary
+  std::map<std::string, uint64_t> values_;  ///< set_value()'s counters as last set
+  std::size_t logged_windows_ = 0;
   projection::TransformTree tree_;
   std::map<int64_t, CloudPtr> slices_;
   std::map<int64_t, ArrayPtr> pending_;

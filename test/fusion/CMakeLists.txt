@@ -7,7 +7,8 @@ cornfusion_gtest(test_fusion_voxel SOURCES test_fusion_voxel.cpp DEPS cornfusion
 cornfusion_gtest(test_fusion_ndt SOURCES test_fusion_ndt.cpp DEPS cornfusion_fusion TIMEOUT 300)
 target_compile_definitions(test_fusion_ndt PRIVATE
   CORNFUSION_SMALL_GICP_DIR="${PROJECT_SOURCE_DIR}/../shared/data/small_gicp")
-cornfusion_gtest(test_fusion_imu SOURCES test_fusion_imu.cpp DEPS cornfusion_fusion)
+# The gyro bias estimator is tested on the simulator's own IMU model and trajectory (cornfusion_sim_sensors).
+cornfusion_gtest(test_fusion_imu SOURCES test_fusion_imu.cpp DEPS cornfusion_fusion cornfusion_sim_sensors)
 cornfusion_gtest(test_fusion_weights SOURCES test_fusion_weights.cpp DEPS cornfusion_fusion)
 # FrameFusion (the MotionFusion stage's per-frame logic) on a constructed scene with a known motion.
 cornfusion_gtest(test_fusion_motion SOURCES test_fusion_motion.cpp DEPS cornfusion_fusion)

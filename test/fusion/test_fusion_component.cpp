@@ -3,7 +3,9 @@
 // by a known motion; the MotionEstimates must carry the registrations, the gyro comparison, the per-object
 // weights and the base_link odometry increment, the obstacle cloud every object's points with weights summing to
 // one; bad input (malformed clouds, NaN points, a missing or malformed IMU slice, time going back, no extrinsics)
-// is counted and every frame still goes out.
+// is counted and every frame still goes out. The gyro bias: estimated while the rig stands (FusionSync-style
+// slices with accelerometer columns, the simulator's noise densities), published in the stage's counters and
+// subtracted from the gyro; not estimated while the registration sees the rig move.
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -11,6 +13,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <random>
 #include <string>
 #include <utility>
 #include <vector>
@@ -153,6 +156,42 @@ sensor_msgs::msg::PointCloud2 imu_slice(int64_t stamp, bool with_wx = true) {
   }
   return t;
 }
+
+/// A standing IMU at 200 Hz since kT0 (sample k at kT0 + 5 ms k): gyro = bias + white noise, accelerometer =
+/// gravity (+z) + a small bias + white noise, at the simulator's (BMI088-class) noise densities.
+struct StandingImu {
+  static constexpr double kGyroDensity = 2.4e-4, kAccelDensity = 1.9e-3, kRateHz = 200.0;
+  Eigen::Vector3d gyro_bias{1e-3, -2e-3, 3e-3};
+  std::vector<Eigen::Vector3d> gyro, accel;
+  explicit StandingImu(int n, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> g(0.0, kGyroDensity * std::sqrt(kRateHz)), a(0.0, kAccelDensity * std::sqrt(kRateHz));
+    for (int k = 0; k < n; ++k) {
+      gyro.push_back(gyro_bias + Eigen::Vector3d(g(rng), g(rng), g(rng)));
+      accel.push_back(Eigen::Vector3d(0.01, -0.005, 9.80665) + Eigen::Vector3d(a(rng), a(rng), a(rng)));
+    }
+  }
+  /// FusionSync's slice of frame i (stamp kT0 + i kPeriod): its samples from the previous frame's stamp to its own,
+  /// both included (frame 0: the sample at its stamp).
+  sensor_msgs::msg::PointCloud2 slice(int i) const {
+    namespace pf = sensor_msgs::msg::PointField_Constants;
+    const int first = i == 0 ? 0 : 20 * (i - 1), last = 20 * i;
+    const int64_t stamp = kT0 + i * kPeriod;
+    auto t = cc::make_point_cloud2(header(stamp, "imu_link"),
+                                   {{"time_offset_s", pf::FLOAT64}, {"wx", pf::FLOAT64}, {"wy", pf::FLOAT64}, {"wz", pf::FLOAT64},
+                                    {"ax", pf::FLOAT64}, {"ay", pf::FLOAT64}, {"az", pf::FLOAT64}},
+                                   static_cast<std::size_t>(last - first + 1));
+    cc::PointCloud2Writer w(t);
+    const char* names[7] = {"time_offset_s", "wx", "wy", "wz", "ax", "ay", "az"};
+    for (int k = first; k <= last; ++k) {
+      const auto row = static_cast<std::size_t>(k - first);
+      const double v[7] = {1e-9 * static_cast<double>(int64_t{5'000'000} * k - i * kPeriod),
+                           gyro[k].x(), gyro[k].y(), gyro[k].z(), accel[k].x(), accel[k].y(), accel[k].z()};
+      for (int c = 0; c < 7; ++c) w.set(w.field(names[c]), row, v[c]);
+    }
+    return t;
+  }
+};
 
 geometry_msgs::msg::TransformStamped transform(const std::string& child, const Eigen::Isometry3d& T) {
   geometry_msgs::msg::TransformStamped m;
@@ -426,6 +465,75 @@ TEST_F(MotionFusionComponentTest, WithoutExtrinsicsTheCloudStaysInThePointsFrame
   // No gyro comparison without R_optical_imu: registered, no weights.
   EXPECT_EQ(motion(1)->sensors()[0].status(), sm::STATUS_OK);
   EXPECT_EQ(motion(1)->objects()[0].fusion_case(), ow::CASE_NONE);
+}
+
+// The rig stands (frames without objects: no registration, the gyro alone) for 6 s. With estimate_stationary the
+// stage's counters carry the estimate within 4 of its published standard errors of the true bias and the gyro
+// of the last 2 s integrates to ~0 within the budget of what remains (white noise N^2 T + (sigma T)^2); with
+// fixed (gyro_bias_rad_s 0) the bias stays in: 3e-3 rad/s x 2 s.
+TEST_F(MotionFusionComponentTest, GyroBiasIsEstimatedPublishedAndUsedWhileTheRigStands) {
+  for (const std::string mode : {"estimate_stationary", "fixed"}) {
+    SCOPED_TRACE(mode);
+    start({{"gyro_bias_mode", mode}});
+    const int n = 60;
+    const StandingImu imu(20 * n + 1, 21);
+    for (int i = 0; i < n; ++i) {
+      src_->imu.publish(imu.slice(i));
+      corn_msgs::msg::ObjectPointsArray empty;
+      empty.header(header(kT0 + i * kPeriod, kOptical));
+      src_->objects.publish(std::move(empty));
+      wait_outputs(static_cast<std::size_t>(i + 1));  // one frame at a time: the stage's queues stay short
+    }
+    double yaw_last_2s = 0.0;
+    for (int i = n - 20; i < n; ++i) {
+      const auto m = motion(static_cast<std::size_t>(i));
+      EXPECT_EQ(m->base_link_motion_status(), me::BASE_ROTATION_ONLY);
+      yaw_last_2s += m->imu_rotation_rad().z();
+    }
+    const double noise = StandingImu::kGyroDensity * std::sqrt(2.0);  // white noise over 2 s [rad]
+    const auto c = stage_->counters();
+    if (mode == "fixed") {
+      EXPECT_EQ(c.count("gyro_bias_estimated"), 0u);
+      EXPECT_NEAR(yaw_last_2s, imu.gyro_bias.z() * 2.0, 4.0 * noise);
+    } else {
+      EXPECT_EQ(c.at("gyro_bias_estimated"), 1u);
+      EXPECT_GE(c.at("gyro_bias_stationary_periods"), 1u);
+      EXPECT_GE(c.at("gyro_bias_windows_used"), 20u);
+      EXPECT_EQ(c.at("imu_slices_in"), static_cast<uint64_t>(n));
+      const char* axes[3] = {"x", "y", "z"};
+      double sigma_z = 0.0;
+      for (int k = 0; k < 3; ++k) {
+        const std::string a = std::string("gyro_bias_") + axes[k];
+        const double b = 1e-6 * (static_cast<double>(c.at(a + "_pos_urad_s")) - static_cast<double>(c.at(a + "_neg_urad_s")));
+        const double sigma = 1e-6 * static_cast<double>(c.at(a + "_sigma_urad_s"));
+        EXPECT_GT(sigma, 0.0);
+        EXPECT_LT(sigma, 2.0 * StandingImu::kGyroDensity / std::sqrt(2.0));  // at least 2 s of the 6 used
+        EXPECT_NEAR(b, imu.gyro_bias[k], 4.0 * sigma) << axes[k];
+        if (k == 2) sigma_z = sigma;
+      }
+      EXPECT_LT(std::abs(yaw_last_2s), 4.0 * std::hypot(noise, sigma_z * 2.0));
+    }
+    c_->shutdown(true);
+    c_.reset();
+  }
+}
+
+// The registration sees the rig drive 1 cm per 0.1 s frame while the IMU shows a stand (a constant velocity
+// looks the same to it): the stage marks the intervals moving, no window is used, the bias stays the fixed value.
+TEST_F(MotionFusionComponentTest, NoGyroBiasEstimateWhileTheRegistrationSeesTheRigMove) {
+  start();
+  const int n = 25;
+  const StandingImu imu(20 * n + 1, 22);
+  for (int i = 0; i < n; ++i) {
+    src_->imu.publish(imu.slice(i));
+    src_->objects.publish(frame_objects(i, kT0 + i * kPeriod));
+    wait_outputs(static_cast<std::size_t>(i + 1));
+  }
+  const auto c = stage_->counters();
+  EXPECT_EQ(c.at("gyro_bias_estimated"), 0u);
+  EXPECT_EQ(c.at("gyro_bias_windows_used"), 0u);
+  EXPECT_GE(c.at("gyro_bias_windows_marked_moving"), 8u);  // ~12 windows of 0.2 s, the IMU's tests pass
+  EXPECT_EQ(c.at("gyro_bias_z_pos_urad_s") + c.at("gyro_bias_z_neg_urad_s"), 0u);
 }
 
 }  // namespace

@@ -203,6 +203,55 @@ TEST(FrameFusion, TheNoisierSensorDisagreesMoreWithTheGyroAndGetsLessWeight) {
   }
 }
 
+TEST(FrameFusion, ErrorWindowWeighsByTheMeanErrorOfTheLastFrames) {
+  // Noisy LiDAR in frames 1 and 3, noisy depth in frame 2: with a window of 2 the weights of frame 3 come
+  // from the means of frames 2-3 per sensor; a window of 1 is this frame's error (the paper's weights).
+  const Scene s = scene();
+  const Eigen::Isometry3d T = motion();
+  for (const int window : {1, 2}) {
+    SCOPED_TRACE(window);
+    auto p = params();
+    p.error_window_frames = window;
+    cf::FrameFusion ff(p);
+    cf::FrameFusionResult r;
+    std::vector<double> e_l, e_d;
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    ff.process(frame(10.0, s, pose, false, 9.9));
+    for (int k = 1; k <= 3; ++k) {
+      Scene base = s;
+      for (auto& o : base.lidar) o = moved(o, pose);
+      for (auto& o : base.depth) o = moved(o, pose);
+      auto f = frame(10.0 + 0.1 * k, base, T, true, 10.0 + 0.1 * (k - 1));
+      pose = pose * T;
+      SCOPED_TRACE(k);
+      add_noise(f, 0.004, 7u, /*lidar=*/k != 2);
+      r = ff.process(f);
+      ASSERT_EQ(r.lidar.state, cf::SensorState::kAvailable);
+      ASSERT_EQ(r.depth.state, cf::SensorState::kAvailable);
+      e_l.push_back(r.lidar.rotation_error_rad);
+      e_d.push_back(r.depth.rotation_error_rad);
+    }
+    const double el = window == 1 ? e_l[2] : 0.5 * (e_l[1] + e_l[2]);
+    const double ed = window == 1 ? e_d[2] : 0.5 * (e_d[1] + e_d[2]);
+    EXPECT_NEAR(r.lidar.weight_error_rad, el, 1e-15);
+    EXPECT_NEAR(r.depth.weight_error_rad, ed, 1e-15);
+    EXPECT_NEAR(r.frame_weights.lidar, ed / (el + ed), 1e-12);
+    EXPECT_DOUBLE_EQ(r.objects.front().weights.lidar, r.frame_weights.lidar);
+  }
+  // A time reset forgets the window: the next registered frame's weight error is its own.
+  auto p = params();
+  p.error_window_frames = 5;
+  cf::FrameFusion ff(p);
+  ff.process(frame(10.0, s, Eigen::Isometry3d::Identity(), false, 9.9));
+  auto noisy = frame(10.1, s, T, true, 10.0);
+  add_noise(noisy, 0.004, 7, true);
+  ff.process(noisy);
+  ff.process(frame(5.0, s, Eigen::Isometry3d::Identity(), false, 4.9));  // time going back
+  const auto r = ff.process(frame(5.1, s, T, true, 5.0));
+  ASSERT_EQ(r.lidar.state, cf::SensorState::kAvailable);
+  EXPECT_DOUBLE_EQ(r.lidar.weight_error_rad, r.lidar.rotation_error_rad);
+}
+
 TEST(FrameFusion, NoiseModelWeighsByRangeAndAgreement) {
   const Scene s = scene();
   cf::FrameFusion ff(params("noise_model"));

@@ -51,7 +51,7 @@ SensorEvidence evidence(const SensorMotionResult& sensor, const Points& points) 
   SensorEvidence e;
   e.available = sensor.state == SensorState::kAvailable && !points.empty();
   if (e.available) {
-    e.rotation_error_rad = sensor.rotation_error_rad;
+    e.rotation_error_rad = sensor.weight_error_rad;
     e.range_m = centroid_range(points);
   }
   return e;
@@ -94,6 +94,17 @@ void FrameFusion::reset() {
   previous_stamp_s_.reset();
   previous_lidar_.clear();
   previous_depth_.clear();
+  lidar_errors_.clear();
+  depth_errors_.clear();
+}
+
+void FrameFusion::window_error(SensorMotionResult& sensor, std::deque<double>& history) const {
+  if (sensor.state != SensorState::kAvailable) return;
+  history.push_back(sensor.rotation_error_rad);
+  while (history.size() > static_cast<std::size_t>(params_.error_window_frames)) history.pop_front();
+  double sum = 0.0;
+  for (double e : history) sum += e;
+  sensor.weight_error_rad = sum / static_cast<double>(history.size());
 }
 
 FrameFusionResult FrameFusion::process(const FusionFrame& frame) {
@@ -131,7 +142,9 @@ FrameFusionResult FrameFusion::process(const FusionFrame& frame) {
   // Step 3: the gyro over the interval, in F.
   std::optional<Eigen::Quaterniond> q_imu;
   if (out.has_previous && !frame.gyro.empty()) {
-    out.gyro = integrate_gyro(frame.gyro, out.previous_stamp_s, frame.stamp_s, params_);
+    GyroIntegrationParams gyro_params = params_;
+    if (const auto& b = frame.gyro_bias_rad_s) gyro_params.gyro_bias_rad_s = {b->x(), b->y(), b->z()};
+    out.gyro = integrate_gyro(frame.gyro, out.previous_stamp_s, frame.stamp_s, gyro_params);
     if (out.gyro->status == GyroStatus::kOk && frame.imu_extrinsics_known) {
       q_imu = rotate_into_frame(frame.R_frame_imu, out.gyro->q_begin_end);
       out.q_imu_in_frame = *q_imu;
@@ -142,7 +155,9 @@ FrameFusionResult FrameFusion::process(const FusionFrame& frame) {
   out.lidar = register_sensor(previous_lidar_, lidar_all, out.has_previous, q_imu, params_);
   out.depth = register_sensor(previous_depth_, depth_all, out.has_previous, q_imu, params_);
 
-  // Step 5: weights of the frame and of each object.
+  // Step 5: weights of the frame and of each object, from the sensors' (windowed) rotation errors.
+  window_error(out.lidar, lidar_errors_);
+  window_error(out.depth, depth_errors_);
   out.frame_weights = compute_fusion_weights(evidence(out.lidar, lidar_all), evidence(out.depth, depth_all), params_);
   out.lidar.weight = out.frame_weights.lidar;
   out.depth.weight = out.frame_weights.depth;

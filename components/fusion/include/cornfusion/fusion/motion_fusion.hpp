@@ -17,7 +17,9 @@
 //   4. per sensor: available = its registration converged (status ok; degenerate counts only with
 //      accept_degenerate) and the gyro integrated (status ok); rotation error = angle of R_imu^T R_reg
 //      (rotation_error_rad), its rotation vector reported as well.
-//   5. weights (compute_fusion_weights, FusionWeightsParams): the frame's, and per object: an object with no
+//   5. weights (compute_fusion_weights, FusionWeightsParams) from each available sensor's rotation error — this
+//      frame's, or with error_window_frames n > 1 the mean of its last n available frames' (weight_error_rad;
+//      forgotten at a time reset): the frame's, and per object: an object with no
 //      point of a sensor does not use that sensor (the other gets 1); noise_model evaluates the sensors'
 //      error models at the object's range = |centroid of its points in F| per sensor (F's origin: the
 //      LiDAR's range is taken from the same origin, a few cm off the LiDAR's own).
@@ -31,6 +33,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <deque>
 #include <optional>
 #include <string>
 #include <vector>
@@ -52,6 +55,7 @@ struct MotionFusionParams : RegistrationParams, FusionWeightsParams, GyroIntegra
   std::string initial_guess = "identity";  ///< "identity" | "imu"
   double max_interval_s = 1.0;          ///< a longer interval to the previous frame: no registration (gap) [s]
   bool accept_degenerate = false;       ///< a degenerate registration counts as available
+  int error_window_frames = 1;          ///< weights from the mean rotation error of the last n frames per sensor
 
   template <typename B>
   static void describe(B& p) {
@@ -66,6 +70,9 @@ struct MotionFusionParams : RegistrationParams, FusionWeightsParams, GyroIntegra
     p.field("max_interval_s", &P::max_interval_s, "longer gaps between frames are not registered [s]")
         .greater_than(0.0).max(3600.0);
     p.field("accept_degenerate", &P::accept_degenerate, "a degenerate registration still gives the sensor a weight");
+    p.field("error_window_frames", &P::error_window_frames,
+            "weights from each sensor's mean rotation error over its last n available frames (1 = this frame's, the paper)")
+        .range(1, 10000);
   }
 };
 
@@ -85,6 +92,8 @@ struct FusionFrame {
   std::vector<GyroSample> gyro;         ///< IMU frame, absolute stamps; may cover more than the interval
   bool imu_extrinsics_known = false;    ///< R_frame_imu is valid
   Eigen::Matrix3d R_frame_imu = Eigen::Matrix3d::Identity();  ///< rotation F <- IMU frame
+  /// The gyro bias for this frame's interval (e.g. the stage's GyroBiasEstimator); none: gyro_bias_rad_s.
+  std::optional<Eigen::Vector3d> gyro_bias_rad_s;
 };
 
 enum class SensorState {
@@ -102,6 +111,7 @@ struct SensorMotionResult {
   std::optional<RegistrationResult> registration;  ///< when it ran
   std::size_t num_points = 0;                      ///< this frame's points of the sensor (depth: downsampled)
   double rotation_error_rad = kNaN;                ///< angle of R_imu^T R_reg (registration and gyro present)
+  double weight_error_rad = kNaN;                  ///< what the weights used: mean over error_window_frames
   Eigen::Vector3d rotation_error_vector_rad = Eigen::Vector3d::Constant(kNaN);  ///< its rotation vector
   double weight = 0.0;                             ///< the frame's weight of the sensor
 };
@@ -143,15 +153,19 @@ class FrameFusion {
 
   /// One frame (see the file comment); remembers its points as the next frame's target.
   FrameFusionResult process(const FusionFrame& frame);
-  /// Forgets the previous frame.
+  /// Forgets the previous frame (and the sensors' error windows).
   void reset();
 
   const MotionFusionParams& params() const noexcept { return params_; }
 
  private:
+  /// Appends an available sensor's error to its window and sets its weight_error_rad to the window's mean.
+  void window_error(SensorMotionResult& sensor, std::deque<double>& history) const;
+
   MotionFusionParams params_;
   std::optional<double> previous_stamp_s_;
   std::vector<Eigen::Vector3d> previous_lidar_, previous_depth_;
+  std::deque<double> lidar_errors_, depth_errors_;  ///< the last error_window_frames available errors
 };
 
 }  // namespace cornfusion::fusion
