@@ -344,7 +344,11 @@ class MotionFusion : public runtime::Component {
         bias_->mark_moving(r.previous_stamp_s, f.stamp_s);
       }
       // A slice's table is ascending; consecutive slices share their bracketing sample (skipped as repeated).
-      std::stable_sort(readings.begin(), readings.end(),
+      // Non-finite stamps cannot be ordered: they go to the estimator first, which counts and skips them.
+      std::stable_partition(readings.begin(), readings.end(), [](const ImuReading& a) { return !std::isfinite(a.stamp_s); });
+      const auto finite_begin = std::find_if(readings.begin(), readings.end(),
+                                             [](const ImuReading& a) { return std::isfinite(a.stamp_s); });
+      std::stable_sort(finite_begin, readings.end(),
                        [](const ImuReading& a, const ImuReading& b) { return a.stamp_s < b.stamp_s; });
       bias_->add(readings);
       publish_bias_state();
@@ -454,6 +458,8 @@ class MotionFusion : public runtime::Component {
     set_value("gyro_bias_windows_marked_moving", s.windows_marked_moving);
     set_value("gyro_bias_stationary_periods", s.stationary_periods);
     set_value("gyro_bias_non_finite_samples", s.num_non_finite);
+    set_value("gyro_bias_repeated_samples", s.num_repeated);
+    set_value("gyro_bias_windows_gyro_only", s.windows_gyro_only);
     // At the end of a stationary period that updated the estimate: the estimate, once.
     if (!s.stationary && s.windows_used != logged_windows_) {
       logged_windows_ = s.windows_used;

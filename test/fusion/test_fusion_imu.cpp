@@ -519,10 +519,14 @@ TEST(FusionGyroBias, GapsEndThePeriodAndARestartKeepsTheEstimate) {
   EXPECT_EQ(e.state().windows_gap, 1u);
   EXPECT_EQ(e.state().stationary_periods, 2u);
   const Vector3d b = e.bias_rad_s();
+  const Vector3d sigma = e.state().standard_error_rad_s;  // grown by the random walk since the last used window
+  EXPECT_GT(sigma.minCoeff(), 0.0);
   e.restart_stream();
   EXPECT_EQ(e.bias_rad_s(), b);
   e.add(r.readings.front());  // an earlier stamp is accepted after the restart
   EXPECT_EQ(e.state().num_repeated, 0u);
+  // The uncertainty the walk added before the restart is kept, not dropped back to the last update's.
+  for (int i = 0; i < 3; ++i) EXPECT_GE(e.state().standard_error_rad_s[i], sigma[i] * (1.0 - 1e-12)) << i;
 }
 
 TEST(FusionGyroBias, InvalidParametersThrow) {

@@ -222,6 +222,8 @@ void GyroBiasEstimator::mark_moving(double t_begin_s, double t_end_s) {
 }
 
 void GyroBiasEstimator::restart_stream() {
+  // The bias walked on until the newest sample: keep that uncertainty (the next sample anchors time anew).
+  if (time_anchored_ && have_newest_) variance_ = variance_at(newest_s_);
   open_.clear();
   moving_.clear();
   end_period();

@@ -255,7 +255,6 @@ class GyroBiasEstimator {
   void close_window();
   ZuptWindow test(Measurement& m, uint32_t& failed);
   uint32_t period_tests(const Measurement& m) const;
-  struct Trend;
   /// The window's mean against the period's so far, and the slope of the period's means with the window.
   static bool drifts(const Trend& run, double n, double t_mid, const Eigen::Vector3d& mean, double sample_variance,
                      double z);
