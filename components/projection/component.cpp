@@ -20,7 +20,8 @@
 //   frames_out,
 //   objects_depth_unmeasured / depth_points_dropped_unmeasured (an object with valid depth on less than
 //   min_depth_coverage of its contour interior: its depth points are dropped, its LiDAR points counted as on depth
-//   holes, not as clustered away).
+//   holes), lidar_points_dropped_on_depth_hole (LiDAR points on depth holes that lidar_keep_on_depth_hole drops; they
+//   are not counted as clustered away).
 #include <cmath>
 #include <memory>
 #include <optional>
@@ -189,7 +190,8 @@ class ContourScreening : public runtime::Component {
       count("lidar_points_without_depth_cluster", o.lidar_without_depth);
       count("lidar_points_dropped_by_clustering",
             o.lidar_inside - o.lidar_occluded - o.lidar_on_gap_fill - o.lidar_off_depth - o.lidar_without_depth -
-                o.lidar_points_m.size() - (p_.lidar_keep_on_depth_hole ? 0 : o.lidar_on_depth_hole));
+                o.lidar_points_m.size() - o.lidar_dropped_on_hole);
+      count("lidar_points_dropped_on_depth_hole", o.lidar_dropped_on_hole);
       if (o.depth_unmeasured) {
         count("objects_depth_unmeasured");
         count("depth_points_dropped_unmeasured", o.depth_inside);

@@ -16,6 +16,9 @@ arguments:
   merge_gap_depth_step_m: {default: "0.05", description: "leaf merge gap rule: no link across a gap farther behind than this [m]; 0 = off"}
   merge_require_contact_depth: {default: "true", description: "leaf merge: no link without depth at the contact; false = linked without evidence"}
   segmentation_params: {default: "config/segmentation/oracle.yaml", description: "the segmenter's parameter file"}
+  min_depth_coverage: {default: "0.05", description: "screening: objects with valid depth on less of their interior are unmeasured by depth"}
+  depth_cluster_tolerance_per_m2: {default: "0.0125", description: "screening: depth clustering distance max(2 cm, min(c z^2, max)) [1/m]; 0 = fixed 2 cm"}
+  depth_cluster_tolerance_max_m: {default: "0.05", description: "screening: the range-dependent depth clustering distance at most [m]"}
   # FILL-DBSCAN radii, tuned for the density here (the paper's 0.01 m / 20 are for a dense depth cloud near the
   # camera). The plants are 0.45-1.65 m ahead of the camera and the screening keeps every 2nd depth pixel
   # (depth_stride_px 2): at 1.65 m a point every ~7 mm across a 2-3 cm stalk (3-4 columns), scattered along the ray
@@ -58,6 +61,9 @@ processes:
         parameters: {timeout_s: 1.0, max_pending_references: 20, camera_tolerance_s: 0.05}
       - class: cornfusion::projection::ContourScreening
         name: screening
+        parameters: {min_depth_coverage: $(arg min_depth_coverage),
+                     depth_cluster_tolerance_per_m2: $(arg depth_cluster_tolerance_per_m2),
+                     depth_cluster_tolerance_max_m: $(arg depth_cluster_tolerance_max_m)}
       - class: cornfusion::stalks::StalkClustering
         name: stalks
         parameters: {method: fill_dbscan, plane_eps_m: $(arg plane_eps_m), plane_min_points: $(arg plane_min_points),

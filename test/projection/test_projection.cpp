@@ -2,6 +2,7 @@
 // implementation of the same models), point in polygon, kd-tree, Euclidean clustering rules, screening,
 // the transform tree. components/projection.
 #include <cmath>
+#include <iostream>
 #include <random>
 #include <vector>
 
@@ -862,6 +863,39 @@ TEST(Screening, LidarClusterSmallerThanTheMinimumIsDropped) {
   EXPECT_TRUE(cp::screen(pair, s.depth, rays, s.instances, p).objects.at(0).lidar_points_m.empty());
   p.lidar_min_points = 1;
   EXPECT_EQ(cp::screen(lone, s.depth, rays, s.instances, p).objects.at(0).lidar_points_m.size(), 1u);
+}
+
+TEST(Screening, DepthClusteringDistanceGrowsWithTheDepthNoise) {
+  // The leaf square at 2 m with the D435's noise there (sigma = 0.005 z^2 = 2 cm, per pixel), a wall 30 cm behind
+  // it through the hole: a fixed 2 cm breaks the leaf into many clusters and keeps a part; max(2 cm, 0.0125 z^2)
+  // = 5 cm keeps the whole leaf and still none of the wall.
+  Scene s;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 20.0);  // [mm]
+  for (int v = 150; v <= 250; ++v) {
+    for (int u = 200; u <= 300; ++u) {
+      const bool hole = u >= 240 && u <= 260 && v >= 190 && v <= 210;
+      s.depth.at<uint16_t>(v, u) = static_cast<uint16_t>(hole ? 2300.0 : std::lround(2000.0 + noise(rng)));
+    }
+  }
+  const cp::DepthRays rays(s.cam);
+  const cp::ImagePoints no_lidar;
+  cp::ScreeningParams p;
+  ASSERT_EQ(p.depth_cluster_tolerance_m, 0.02);
+  ASSERT_EQ(p.depth_cluster_tolerance_per_m2, 0.0125);
+  const std::size_t leaf = 51u * 51u - 121u;
+  const auto o = cp::screen(no_lidar, s.depth, rays, s.instances, p).objects.at(0);
+  EXPECT_NEAR(o.depth_cluster_tolerance_m, 0.0125 * 2.0 * 2.0, 0.0125 * 4.0 * 0.01);  // median z within 0.5 %
+  EXPECT_GE(o.depth_points_m.size(), leaf * 99 / 100);
+  for (const auto& q : o.depth_points_m) EXPECT_LT(q.z(), 2.2f);  // no wall point
+  p.depth_cluster_tolerance_per_m2 = 0.0;
+  const auto fixed = cp::screen(no_lidar, s.depth, rays, s.instances, p).objects.at(0);
+  EXPECT_EQ(fixed.depth_cluster_tolerance_m, 0.02);
+  EXPECT_GT(fixed.depth_clusters, 10u);
+  EXPECT_LT(fixed.depth_points_m.size(), leaf * 95 / 100);  // the giant component keeps most, ~100 clusters split off
+  std::cout << "kept of " << leaf << " leaf pixels: " << o.depth_points_m.size() << " (" << o.depth_clusters
+            << " clusters, r " << o.depth_cluster_tolerance_m << " m), fixed 2 cm " << fixed.depth_points_m.size()
+            << " (" << fixed.depth_clusters << " clusters)\n";
 }
 
 // ---- transform tree ---------------------------------------------------------------------------------

@@ -32,6 +32,17 @@ float depth_m(const cv::Mat& depth, int u, int v, float lo, float hi) {
   return (std::isfinite(z) && z >= lo && z <= hi && z > 0.0f) ? z : 0.0f;
 }
 
+/// The depth clustering distance of one object: max(r, min(c z^2, r_max)), z the median Z_C of its depth points.
+double depth_tolerance(const std::vector<Eigen::Vector3f>& points, const ScreeningParams& p) {
+  if (p.depth_cluster_tolerance_per_m2 <= 0.0 || points.empty()) return p.depth_cluster_tolerance_m;
+  std::vector<float> z(points.size());
+  for (std::size_t k = 0; k < points.size(); ++k) z[k] = points[k].z();
+  const auto mid = z.begin() + static_cast<std::ptrdiff_t>(z.size() / 2);
+  std::nth_element(z.begin(), mid, z.end());
+  const double zm = *mid;
+  return std::max(p.depth_cluster_tolerance_m, std::min(p.depth_cluster_tolerance_max_m, p.depth_cluster_tolerance_per_m2 * zm * zm));
+}
+
 /// Reduces `points` (and the parallel `index`, if given) to the main cluster; returns the cluster count.
 std::size_t keep_main_cluster(std::vector<Eigen::Vector3f>& points, std::vector<uint32_t>* index, double tolerance_m,
                               std::size_t min_points, MainClusterRule rule) {
@@ -142,6 +153,8 @@ void validate(const ScreeningParams& p) {
   }
   in_range(p.lidar_cluster_tolerance_m, 1e-9, 10.0, "lidar_cluster_tolerance_m");
   in_range(p.depth_cluster_tolerance_m, 1e-9, 10.0, "depth_cluster_tolerance_m");
+  in_range(p.depth_cluster_tolerance_per_m2, 0.0, 1.0, "depth_cluster_tolerance_per_m2");
+  in_range(p.depth_cluster_tolerance_max_m, 1e-9, 10.0, "depth_cluster_tolerance_max_m");
   in_range(p.lidar_min_points, 1, 100000, "lidar_min_points");
   in_range(p.depth_min_points, 1, 10000000, "depth_min_points");
   in_range(p.lidar_depth_gate_m, 0.0, 10.0, "lidar_depth_gate_m");
@@ -259,14 +272,20 @@ ScreeningResult screen(const ImagePoints& lidar, const cv::Mat& depth, const Dep
           }
           if (occlusion_check && o.depth_unmeasured) {
             ++o.lidar_on_depth_hole;
-            if (!p.lidar_keep_on_depth_hole) break;
+            if (!p.lidar_keep_on_depth_hole) {
+              ++o.lidar_dropped_on_hole;
+              break;
+            }
           } else if (occlusion_check) {
             const int u = std::clamp(static_cast<int>(std::lround(px.x())), 0, cam.width - 1);
             const int v = std::clamp(static_cast<int>(std::lround(px.y())), 0, cam.height - 1);
             const float zd = depth_m(depth, u, v, lo, hi);
             if (zd <= 0.0f) {
               ++o.lidar_on_depth_hole;
-              if (!p.lidar_keep_on_depth_hole) break;
+              if (!p.lidar_keep_on_depth_hole) {
+                ++o.lidar_dropped_on_hole;
+                break;
+              }
             } else if (std::abs(lidar.points_camera_m[i].z() - zd) > gate) {
               ++o.lidar_occluded;
               break;
@@ -280,7 +299,8 @@ ScreeningResult screen(const ImagePoints& lidar, const cv::Mat& depth, const Dep
     }
 
     if (p.cluster) {
-      o.depth_clusters = keep_main_cluster(o.depth_points_m, nullptr, p.depth_cluster_tolerance_m,
+      o.depth_cluster_tolerance_m = depth_tolerance(o.depth_points_m, p);
+      o.depth_clusters = keep_main_cluster(o.depth_points_m, nullptr, o.depth_cluster_tolerance_m,
                                            static_cast<std::size_t>(p.depth_min_points), rule);
     }
     // Depth gate: the LiDAR points within the Z_C range of the object's kept depth points, widened by the gate (before

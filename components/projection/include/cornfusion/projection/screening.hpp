@@ -20,7 +20,7 @@
 // boundary error adds a rim): there both sensors see the background and agree. So a LiDAR point is kept only if its
 // Z_C lies within the Z_C range of the object's own kept depth points (its main depth cluster; all its depth points
 // without clustering) widened by lidar_depth_gate_m on both sides. A range, not a distance to the nearest depth point:
-// at the field's ranges the 2 cm depth clustering splits a leaf's depth (D435 noise 0.005 z^2 = 2-3 cm at 2-2.5 m,
+// at the field's ranges a 2 cm depth clustering (before the range-dependent distance below) splits a leaf's depth (D435 noise 0.005 z^2 = 2-3 cm at 2-2.5 m,
 // half of it correlated over 32 px) into many clusters and keeps one part of it, and a nearest-point gate drops the
 // LiDAR's points on the other parts (test_projection_sim, wide contours: 24 % of the own points farther than 5 cm
 // from the kept cluster; 4.2 % outside its range + 5 cm). The range already holds the depth noise (the cluster's
@@ -33,6 +33,10 @@
 // Gap fill (ours, lidar_drop_on_gap_fill): a merged leaf's mask labels its fragments' pixels 1..254 and the
 // outline's filled gaps 255 (leaf_merge.hpp); with the option, LiDAR points on gap pixels are dropped (the inside
 // test on the fragments' own outlines).
+// Depth clustering distance (ours): max(depth_cluster_tolerance_m, min(depth_cluster_tolerance_per_m2 z^2,
+// depth_cluster_tolerance_max_m)), z the median
+// Z_C of the object's depth points in its contour — neighbouring depth points differ by the depth noise, which grows
+// with z^2; a fixed 2 cm split far leaves into many clusters and kept one part of each (its mean then off the leaf's).
 // Then the LiDAR main cluster must have lidar_min_points (2). At the field's ranges (1.5-2.5 m) the rings (2 deg apart)
 // lie 5-9 cm apart, more than lidar_cluster_tolerance_m: a cluster is one ring's run across the object, its points
 // 0.2 deg (0.5-0.9 cm) apart, so a pair is a 1 cm strip of leaf, a lone point no surface. With the depth gate the
@@ -78,7 +82,14 @@ struct ScreeningParams {
   bool cluster = true;                     ///< false: keep every point inside the contour
   std::string main_cluster = "largest";    ///< largest | nearest (euclidean_cluster.hpp)
   double lidar_cluster_tolerance_m = 0.05; ///< eq. 3 threshold r for LiDAR points [m] (rings 3.5 cm apart at 1 m)
-  double depth_cluster_tolerance_m = 0.02; ///< eq. 3 threshold r for depth points [m]
+  double depth_cluster_tolerance_m = 0.02; ///< eq. 3 threshold r for depth points [m] (the smallest, see next)
+  /// Range-dependent depth threshold (0 = off): r = max(depth_cluster_tolerance_m, min(c z^2, max)), z the median Z_C of the
+  /// object's depth points in its contour [1/m]. Neighbouring depth points differ by the depth noise (D435
+  /// 0.005 z^2: 2 cm at 2 m), so a fixed 2 cm breaks a far leaf into many clusters; c = 0.0125 is 2.5 sigma.
+  double depth_cluster_tolerance_per_m2 = 0.0125;
+  /// ... and at most this [m]: what lies closer behind a far leaf (its own plant's stalk, the soil it touches) must
+  /// stay apart.
+  double depth_cluster_tolerance_max_m = 0.05;
   int lidar_min_points = 2;                ///< a main LiDAR cluster smaller than this: no LiDAR points
   int depth_min_points = 10;               ///< a main depth cluster smaller than this: no depth points
   /// Depth gate (0 = off): a LiDAR point whose Z_C lies farther than this outside the Z_C range of the object's kept
@@ -109,7 +120,12 @@ struct ScreeningParams {
     p.field("lidar_cluster_tolerance_m", &ScreeningParams::lidar_cluster_tolerance_m,
             "Euclidean clustering distance of LiDAR points [m]").greater_than(0.0).max(10.0);
     p.field("depth_cluster_tolerance_m", &ScreeningParams::depth_cluster_tolerance_m,
-            "Euclidean clustering distance of depth points [m]").greater_than(0.0).max(10.0);
+            "Euclidean clustering distance of depth points (the smallest) [m]").greater_than(0.0).max(10.0);
+    p.field("depth_cluster_tolerance_per_m2", &ScreeningParams::depth_cluster_tolerance_per_m2,
+            "depth clustering distance grows as this x z^2 with the object's median depth z, as the depth noise "
+            "(0 = fixed) [1/m]").range(0.0, 1.0);
+    p.field("depth_cluster_tolerance_max_m", &ScreeningParams::depth_cluster_tolerance_max_m,
+            "the range-dependent depth clustering distance at most [m]").greater_than(0.0).max(10.0);
     p.field("lidar_min_points", &ScreeningParams::lidar_min_points, "smallest main LiDAR cluster kept").range(1, 100000);
     p.field("depth_min_points", &ScreeningParams::depth_min_points, "smallest main depth cluster kept").range(1, 10000000);
     p.field("lidar_depth_gate_m", &ScreeningParams::lidar_depth_gate_m,
@@ -153,6 +169,7 @@ struct ObjectScreening {
   std::size_t lidar_inside = 0;                 ///< LiDAR points in the contours, before the checks
   std::size_t lidar_occluded = 0;               ///< dropped by the occlusion check (depth disagrees)
   std::size_t lidar_on_depth_hole = 0;          ///< in the contours where the depth has no value
+  std::size_t lidar_dropped_on_hole = 0;        ///< of lidar_on_depth_hole, dropped (the rules above)
   std::size_t lidar_on_gap_fill = 0;            ///< dropped on a merged leaf's gap fill (lidar_drop_on_gap_fill)
   std::size_t lidar_off_depth = 0;              ///< dropped by the depth gate (outside the depth's Z_C range)
   std::size_t lidar_without_depth = 0;          ///< dropped by the depth gate (the object has no kept depth cluster)
@@ -165,6 +182,7 @@ struct ObjectScreening {
   bool depth_unmeasured = false;
   std::size_t lidar_clusters = 0;               ///< clusters found (0 without clustering)
   std::size_t depth_clusters = 0;
+  double depth_cluster_tolerance_m = 0.0;       ///< the depth clustering distance used (0 without clustering)
 };
 
 struct ScreeningResult {
