@@ -16,7 +16,7 @@ arguments:
   merge_gap_depth_step_m: {default: "0.05", description: "leaf merge gap rule: no link across a gap farther behind than this [m]; 0 = off"}
   merge_require_contact_depth: {default: "true", description: "leaf merge: no link without depth at the contact; false = linked without evidence"}
   segmentation_params: {default: "config/segmentation/oracle.yaml", description: "the segmenter's parameter file"}
-  min_depth_coverage: {default: "0.05", description: "screening: objects with valid depth on less of their interior are unmeasured by depth"}
+  min_depth_coverage: {default: "0.25", description: "screening: objects with valid depth on less of their interior are unmeasured by depth"}
   depth_cluster_tolerance_per_m2: {default: "0.0125", description: "screening: depth clustering distance max(2 cm, min(c z^2, max)) [1/m]; 0 = fixed 2 cm"}
   depth_cluster_tolerance_max_m: {default: "0.05", description: "screening: the range-dependent depth clustering distance at most [m]"}
   # FILL-DBSCAN radii, tuned for the density here (the paper's 0.01 m / 20 are for a dense depth cloud near the

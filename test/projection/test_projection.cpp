@@ -865,6 +865,30 @@ TEST(Screening, LidarClusterSmallerThanTheMinimumIsDropped) {
   EXPECT_EQ(cp::screen(lone, s.depth, rays, s.instances, p).objects.at(0).lidar_points_m.size(), 1u);
 }
 
+TEST(Screening, ObjectSeenThroughOnAFifthOfItsInteriorIsUnmeasured) {
+  // A leaf nearer than the near limit (no depth) with the wall 3 m behind showing through a gap over ~20 % of its
+  // interior: with the first rule (5 %) the wall is ranged as the leaf, with the default 25 % the leaf is unmeasured.
+  Scene s;
+  s.depth(cv::Rect(200, 150, 101, 101)).setTo(0);
+  s.depth(cv::Rect(200, 150, 101, 20)).setTo(3000);  // rows 150..169: the interior rows 152..169 of 152..248
+  const cp::DepthRays rays(s.cam);
+  const cp::ImagePoints no_lidar;
+  cp::ScreeningParams p;
+  ASSERT_EQ(p.min_depth_coverage, 0.25);
+  const auto o = cp::screen(no_lidar, s.depth, rays, s.instances, p).objects.at(0);
+  ASSERT_GT(o.depth_interior_pixels, 0u);
+  const double coverage = static_cast<double>(o.depth_interior_valid) / static_cast<double>(o.depth_interior_pixels);
+  EXPECT_GT(coverage, 0.15);
+  EXPECT_LT(coverage, 0.25);
+  EXPECT_TRUE(o.depth_unmeasured);
+  EXPECT_TRUE(o.depth_points_m.empty());
+  p.min_depth_coverage = 0.05;
+  const auto old = cp::screen(no_lidar, s.depth, rays, s.instances, p).objects.at(0);
+  EXPECT_FALSE(old.depth_unmeasured);
+  ASSERT_FALSE(old.depth_points_m.empty());
+  for (const auto& q : old.depth_points_m) EXPECT_NEAR(q.z(), 3.0f, 1e-3f);  // the wall, as the leaf
+}
+
 TEST(Screening, DepthClusteringDistanceGrowsWithTheDepthNoise) {
   // The leaf square at 2 m with the D435's noise there (sigma = 0.005 z^2 = 2 cm, per pixel), a wall 30 cm behind
   // it through the hole: a fixed 2 cm breaks the leaf into many clusters and keeps a part; max(2 cm, 0.0125 z^2)

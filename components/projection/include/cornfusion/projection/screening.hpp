@@ -76,7 +76,9 @@ struct ScreeningParams {
   /// camera (0 = off): no depth points, and with the occlusion check its LiDAR points count as on depth holes. A
   /// measured surface has 1 - dropout (>= 0.95 within 3 m) of its pixels valid; a leaf wholly nearer than the near
   /// limit ~0 (lab_ranging_points point 1: Z_C 0.21-0.24 m, below the D435's 0.3 m; its rim alone has valid depth).
-  double min_depth_coverage = 0.05;
+  /// 0.25 (was 0.05): on field_row a leaf 0.25 m away whose interior showed the background on 5-25 % of it was ranged
+  /// 40-70 cm too far in every series; 0.25 drops exactly those 3 object-frames, 0.5 also 16 good ones.
+  double min_depth_coverage = 0.25;
   /// The rim left out of the interior: the segmentation's boundary error (the oracle's 1 px sigma; 2 = 2 sigma) [px].
   int depth_rim_px = 2;
   bool cluster = true;                     ///< false: keep every point inside the contour
