@@ -42,6 +42,7 @@ arguments:
   track_reassociate_gate_m: {default: "0.18", description: "stalk tracking: second gate for stalks left unmatched [m]"}
   odometry: {default: "motion_estimate", description: "stalk tracking odometry: motion_estimate (/fusion/motion, as on the robot) or ground_truth (the simulator's pose: the association alone)"}
   fusion_mode: {default: "inverse_error", description: "confidence weights: inverse_error, paper_literal, noise_model"}
+  gyro_bias_mode: {default: "estimate_stationary", description: "MotionFusion's gyro bias: estimate_stationary or fixed (0)"}
 
 include:
   - file: ../include/simulator.yaml
@@ -74,7 +75,7 @@ processes:
                      segment_eps_m: $(arg segment_eps_m), segment_min_points: $(arg segment_min_points)}
       - class: cornfusion::fusion::MotionFusion   # /fusion/motion: confidence weights and the base_link odometry
         name: motion
-        parameters: {fusion_mode: $(arg fusion_mode)}
+        parameters: {fusion_mode: $(arg fusion_mode), gyro_bias_mode: $(arg gyro_bias_mode)}
       # Field ranging (paper 3.4): fused with the confidence weights, LiDAR-only, depth-only, side by side.
       - class: cornfusion::ranging::ObjectRanging
         name: ranging_fused

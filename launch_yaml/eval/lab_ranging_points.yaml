@@ -14,6 +14,7 @@ arguments:
   segmentation_params: {default: "config/segmentation/oracle.yaml", description: "the segmenter's parameter file"}
   lidar_weight: {default: "0.5", description: "fixed LiDAR weight where no confidence weight exists"}
   fusion_mode: {default: "inverse_error", description: "confidence weights: inverse_error, paper_literal, noise_model"}
+  gyro_bias_mode: {default: "estimate_stationary", description: "MotionFusion's gyro bias: estimate_stationary or fixed (0)"}
   error_window_frames: {default: "1", description: "confidence weights from the mean rotation error of the last n frames"}
   registration: {default: "ndt_lm", description: "registration per sensor: ndt_lm or pcl_ndt"}
   main_cluster: {default: "largest", description: "screening: an object's main cluster, largest or nearest"}
@@ -44,7 +45,7 @@ processes:
       - class: cornfusion::fusion::MotionFusion
         name: motion
         parameters: {fusion_mode: $(arg fusion_mode), method: $(arg registration),
-                     error_window_frames: $(arg error_window_frames)}
+                     error_window_frames: $(arg error_window_frames), gyro_bias_mode: $(arg gyro_bias_mode)}
       - class: cornfusion::ranging::ObjectRanging
         name: ranging_fused
         parameters: {input_topic: /stalks/objects, output_topic: /corn/features, mode: fused,
