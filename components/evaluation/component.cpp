@@ -173,7 +173,7 @@ class Evaluator : public runtime::Component {
     write_text_file(csv_path_, "stamp_ns,site,step,series,truth_id,visible_px,coverage,iou,fragments,complete\n");
     csv_.open(csv_path_, std::ios::app);
     for (std::size_t k = 0; k < p_.feature_topics.size(); ++k) {
-      result_.ranging.push_back(RangingSeries{p_.feature_labels[k], p_.feature_topics[k], RangingTally{}, 0, {}, {}});
+      result_.ranging.push_back(RangingSeries{p_.feature_labels[k], p_.feature_topics[k], RangingTally{}, 0, {}, {}, {}});
     }
     if (!p_.feature_topics.empty()) {
       write_text_file(p_.out_dir + "/ranging_frames.csv",
@@ -528,6 +528,7 @@ class Evaluator : public runtime::Component {
         const std::vector<RangingMatch> matches = match_ranging(measured, expected, &unmatched);
         RangingSeries& series = result_.ranging[k];
         series.tally.add(matches, site);
+        series.object_frames.add(t, matches);
         series.unmatched += unmatched;
         const std::size_t unranged = count_unranged(matches, expected);
         series.unranged[site] += unranged;

@@ -7,6 +7,7 @@
 #                       [odometry:=ground_truth|motion_estimate]
 arguments:
   seed: {default: "1", description: "field, sensor-noise and error-model seed"}
+  depth_rms_k_per_m: {default: "0.005", description: "simulated depth RMS error = k z^2 [1/m] (noise sweeps)"}
   free_running: {default: "true", description: "run sim time as fast as the graph computes"}
   duration_s: {default: "0", description: "sim seconds to run (0 = the whole protocol)"}
   out_dir: {default: "eval/field_row", description: "report folder"}
@@ -47,7 +48,7 @@ arguments:
 include:
   - file: ../include/simulator.yaml
     args: {scenario: field_row, seed: $(arg seed), free_running: $(arg free_running),
-           duration_s: $(arg duration_s), lockstep_topic: /eval/frame_done}
+           duration_s: $(arg duration_s), lockstep_topic: /eval/frame_done, depth_rms_k_per_m: $(arg depth_rms_k_per_m)}
   - file: ../include/recognition.yaml
     args: {seed: $(arg seed), segmenter: $(arg segmenter), merge_method: $(arg merge_method),
            merge_gap_depth_step_m: $(arg merge_gap_depth_step_m), merge_require_contact_depth: $(arg merge_require_contact_depth),

@@ -51,7 +51,7 @@ TEST(EvaluationPlots, WritesOneFilePerKindOfSeries) {
   std::filesystem::remove_all(dir);
   EXPECT_TRUE(ce::write_plots(r, dir).empty());
   r.icp.push_back({"raw", "/a", {}});
-  r.ranging.push_back({"fused", "/f", ce::RangingTally{}, 0, {}, {{0.8, 0.01}, {1.2, -0.02}}});
+  r.ranging.push_back({"fused", "/f", ce::RangingTally{}, 0, {}, {{0.8, 0.01}, {1.2, -0.02}}, {}});
   r.stalks.push_back({"fill_dbscan", "/s", {}, 0, 0, 0});
   const auto files = ce::write_plots(r, dir);
   ASSERT_EQ(files, (std::vector<std::string>{"icp.png", "ranging_error.png", "stalks.png"}));

@@ -12,6 +12,9 @@ using cornfusion::evaluation::match_ranging;
 using cornfusion::evaluation::RangedDistances;
 using cornfusion::evaluation::RangingTally;
 using cornfusion::evaluation::count_unranged;
+using cornfusion::evaluation::CommonSetErrors;
+using cornfusion::evaluation::ObjectFrameErrors;
+using cornfusion::evaluation::common_set_errors;
 using cornfusion::evaluation::kBottom;
 using cornfusion::evaluation::kLeft;
 using cornfusion::evaluation::kRight;
@@ -77,6 +80,33 @@ TEST(RangingError, TallySplitsAtThirtyCentimetresAndGroups) {
   EXPECT_NEAR(t.groups().at(3).abs_feature_sum_m[kLeft], 0.06, 1e-12);
   EXPECT_NEAR(t.groups().at(3).abs_feature_sum_m[kBottom], 0.04, 1e-12);
   EXPECT_TRUE(std::isnan(RangingTally().all().mean_abs_error_m()));
+}
+
+TEST(RangingError, CommonSetComparesTheSeriesOnTheSameObjectFrames) {
+  // Series A ranges truth 7 and 9 in frame 1 and truth 7 in frame 2 (two fragments of it); series B only truth 7 of
+  // frame 1; truth 5 is below 30 cm. On the common set (frame 1, truth 7) A's error 0.01 and B's 0.04; A's own mean
+  // over everything (0.01 + 0.10 + 0.02) / 3 would hide that B is worse there.
+  const std::vector<RangedDistances> truth{object(7, 0.80), object(9, 1.20), object(5, 0.25)};
+  ObjectFrameErrors a, b;
+  a.add(1, match_ranging({object(7 * 256, 0.81), object(9 * 256, 1.30), object(5 * 256, 0.75)}, truth));
+  a.add(2, match_ranging({object(7 * 256, 0.79), object(7 * 256 + 1, 0.83)}, truth));
+  b.add(1, match_ranging({object(7 * 256, 0.84), object(5 * 256, 0.75)}, truth));
+  ASSERT_EQ(a.entries().size(), 4u);
+  EXPECT_EQ(a.entries().at({2, 7}).n, 2u);
+  EXPECT_NEAR(a.entries().at({2, 7}).abs_error_sum_m, 0.04, 1e-12);
+  const CommonSetErrors c = common_set_errors({&a, &b});
+  EXPECT_EQ(c.object_frames, 1u);
+  ASSERT_EQ(c.mean_abs_error_m.size(), 2u);
+  EXPECT_NEAR(c.mean_abs_error_m[0], 0.01, 1e-12);
+  EXPECT_NEAR(c.mean_abs_error_m[1], 0.04, 1e-12);
+  // A series with nothing in common: no object-frames, NaN errors; one series alone: all of its own beyond 30 cm.
+  const ObjectFrameErrors empty;
+  const CommonSetErrors none = common_set_errors({&a, &empty});
+  EXPECT_EQ(none.object_frames, 0u);
+  EXPECT_TRUE(std::isnan(none.mean_abs_error_m[0]));
+  const CommonSetErrors alone = common_set_errors({&a});
+  EXPECT_EQ(alone.object_frames, 3u);
+  EXPECT_NEAR(alone.mean_abs_error_m[0], (0.01 + 0.10 + 0.02) / 3.0, 1e-12);
 }
 
 }  // namespace

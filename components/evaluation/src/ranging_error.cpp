@@ -69,4 +69,38 @@ void RangingTally::add(const std::vector<RangingMatch>& matches, int group) {
   }
 }
 
+void ObjectFrameErrors::add(int64_t stamp_ns, const std::vector<RangingMatch>& matches) {
+  for (const RangingMatch& m : matches) {
+    Entry& e = entries_[{stamp_ns, m.truth_id}];
+    e.abs_error_sum_m += std::abs(m.error_mean_m);
+    ++e.n;
+    e.true_mean_m = m.true_mean_m;
+  }
+}
+
+CommonSetErrors common_set_errors(const std::vector<const ObjectFrameErrors*>& series, double split_m) {
+  CommonSetErrors out;
+  out.mean_abs_error_m.assign(series.size(), std::numeric_limits<double>::quiet_NaN());
+  if (series.empty() || series.front() == nullptr) return out;
+  std::vector<double> sums(series.size(), 0.0);
+  for (const auto& [key, first] : series.front()->entries()) {
+    if (!(first.true_mean_m >= split_m)) continue;
+    bool everywhere = true;
+    std::vector<double> per(series.size(), 0.0);
+    for (std::size_t k = 0; k < series.size() && everywhere; ++k) {
+      const auto& map = series[k]->entries();
+      const auto it = map.find(key);
+      everywhere = it != map.end() && it->second.n > 0;
+      if (everywhere) per[k] = it->second.abs_error_sum_m / static_cast<double>(it->second.n);
+    }
+    if (!everywhere) continue;
+    ++out.object_frames;
+    for (std::size_t k = 0; k < series.size(); ++k) sums[k] += per[k];
+  }
+  if (out.object_frames > 0) {
+    for (std::size_t k = 0; k < series.size(); ++k) out.mean_abs_error_m[k] = sums[k] / static_cast<double>(out.object_frames);
+  }
+  return out;
+}
+
 }  // namespace cornfusion::evaluation

@@ -153,6 +153,13 @@ void stalk_markdown(const EvaluationResult& r, std::ostringstream& o) {
     << " plants.\n";
 }
 
+/// The ranging series' errors on the object-frames every one of them ranged.
+CommonSetErrors common_errors(const EvaluationResult& r) {
+  std::vector<const ObjectFrameErrors*> series;
+  for (const RangingSeries& s : r.ranging) series.push_back(&s.object_frames);
+  return common_set_errors(series);
+}
+
 }  // namespace
 
 std::string summary_json(const EvaluationResult& r) {
@@ -175,6 +182,13 @@ std::string summary_json(const EvaluationResult& r) {
     std::size_t unranged = 0;
     for (const auto& [g, n] : s.unranged) unranged += n;
     j["range_unranged"][s.label] = unranged;
+  }
+  if (!r.ranging.empty()) {
+    const CommonSetErrors common = common_errors(r);
+    j["range_err_common_cm"]["object_frames"] = common.object_frames;
+    for (std::size_t k = 0; k < r.ranging.size(); ++k) {
+      j["range_err_common_cm"]["beyond_30cm"][r.ranging[k].label] = number_or_null(100.0 * common.mean_abs_error_m[k]);
+    }
   }
   for (const StalkSeries& s : r.stalks) {
     const StalkTally& t = s.tally;
@@ -321,6 +335,13 @@ std::string report_markdown(const EvaluationResult& r) {
       }
       o << "\n";
     }
+    const CommonSetErrors common = common_errors(r);
+    o << "\nOn the " << common.object_frames << " object-frames beyond 30 cm that every series ranged (the series range "
+      << "different subsets): mean distance error";
+    for (std::size_t k = 0; k < r.ranging.size(); ++k) {
+      o << (k == 0 ? " " : ", ") << r.ranging[k].label << " " << cm(common.mean_abs_error_m[k]) << " cm";
+    }
+    o << ".\n";
     // Tables 2-3's feature-point columns: per group, the mean distance of each hull extreme, truth and measured.
     o << "\n### Hull feature points per " << (r.group_name.empty() ? "group" : r.group_name)
       << " (mean distance of the extreme point, truth vs measured, mean absolute error)\n\n| "

@@ -77,4 +77,28 @@ class RangingTally {
   std::map<int, Cell> groups_;
 };
 
+/// One series' error per object-frame (frame stamp, truth id); several fragments of one truth object: their mean.
+/// Lets series that range different subsets (LiDAR-only ranges fewer objects) be compared on the same ones.
+class ObjectFrameErrors {
+ public:
+  struct Entry {
+    double abs_error_sum_m = 0.0;  ///< sum of |mean-distance error| of the object-frame's matches
+    std::size_t n = 0;
+    double true_mean_m = 0.0;
+  };
+  void add(int64_t stamp_ns, const std::vector<RangingMatch>& matches);
+  const std::map<std::pair<int64_t, uint32_t>, Entry>& entries() const { return entries_; }
+
+ private:
+  std::map<std::pair<int64_t, uint32_t>, Entry> entries_;
+};
+
+struct CommonSetErrors {
+  std::size_t object_frames = 0;                 ///< object-frames beyond split_m that every series ranged
+  std::vector<double> mean_abs_error_m;          ///< per series (input order): mean over them; NaN when none
+};
+
+/// Each series' mean absolute error over the object-frames with a true distance >= split_m that every series has.
+CommonSetErrors common_set_errors(const std::vector<const ObjectFrameErrors*>& series, double split_m = 0.30);
+
 }  // namespace cornfusion::evaluation

@@ -47,6 +47,7 @@ struct RangingSeries {
   std::size_t unmatched = 0;  ///< objects without a truth object (or non-finite)
   std::map<int, std::size_t> unranged;  ///< per group: truth objects of the scored frames without a ranged match
   std::vector<std::pair<double, double>> errors_vs_distance;  ///< per match (true mean [m], error [m]), for the plot
+  ObjectFrameErrors object_frames;  ///< per (stamp, truth id), for the comparison on the common object-frames
 };
 
 /// One ICP series: the instances of one topic (e.g. "raw" = the segmenter, "post" = after merging).
@@ -75,7 +76,9 @@ struct EvaluationResult {
 /// summary.json: {"scenario", "frames_evaluated", "frames_incomplete", "icp_<label>_pct" per series,
 /// "icp_<label>_counted", "range_err_cm": {<label>: {"below_30cm", "beyond_30cm", "all"}} (mean absolute error of
 /// the mean distance), "hull_err_max_cm": {<label>: {...}} (largest feature-point error), "range_objects":
-/// {<label>: n}, "range_unranged": {<label>: n} (truth objects no output matched); with stalk series:
+/// {<label>: n}, "range_unranged": {<label>: n} (truth objects no output matched), "range_err_common_cm":
+/// {"object_frames": n, "beyond_30cm": {<label>: err}} (each series' mean absolute error on the object-frames beyond
+/// 30 cm that every series ranged, common_set_errors()); with stalk series:
 /// "stalks_clustered" / "stalks_total": {<label>: n} over (frame, plant) pairs,
 /// "stalk_outcomes": {<label>: {clustered, missed, split, partial, merged}}, "stalk_groups_clustered" /
 /// "stalk_groups_clustered_every_frame" / "stalk_groups_total": {<label>: n} over (group, plant) pairs (clustered in
