@@ -46,6 +46,7 @@
 #include "cornfusion/common/point_cloud2.hpp"
 #include "cornfusion/common/time.hpp"
 #include "cornfusion/runtime/registry.hpp"
+#include "cornfusion/sim/camera_intrinsics.hpp"
 #include "cornfusion/sim/scene.hpp"
 #include "cornfusion/sim/simulation.hpp"
 #include "rosgraph_msgs/msg/Clock.h"
@@ -364,14 +365,7 @@ class FieldSimulator : public runtime::Component {
     const auto h = make_header(start_ns_ + shot.t_ns, kCameraColorOpticalFrame);
     color_pub_.publish(common::from_mat(f.rgb8, "rgb8", h));
     depth_pub_.publish(common::from_mat(f.depth_mm, "16UC1", h));
-    const PinholeIntrinsics& k = sim_->camera()->intrinsics();
-    common::CameraIntrinsics ci;
-    ci.width = static_cast<uint32_t>(k.width);
-    ci.height = static_cast<uint32_t>(k.height);
-    ci.fx_px = k.fx_px;
-    ci.fy_px = k.fy_px;
-    ci.cx_px = k.cx_px;
-    ci.cy_px = k.cy_px;
+    common::CameraIntrinsics ci = to_camera_intrinsics(sim_->camera()->intrinsics());
     ci.distortion_model = "plumb_bob";
     ci.distortion.assign(5, 0.0);
     info_pub_.publish(common::to_camera_info(ci, h));

@@ -35,6 +35,7 @@
 #include "cornfusion/projection/euclidean_cluster.hpp"
 #include "cornfusion/projection/projection.hpp"
 #include "cornfusion/projection/screening.hpp"
+#include "cornfusion/sim/camera_intrinsics.hpp"
 #include "cornfusion/sim/field.hpp"
 #include "cornfusion/sim/simulation.hpp"
 
@@ -129,14 +130,7 @@ int main(int argc, char** argv) {
   cs::Simulation sim(cs::SimulationParams{});
   const cs::CameraShot shot = sim.camera_frame(0);
   const cs::LidarSweep lidar_sweep = sim.lidar_sweep(0);
-  const cs::PinholeIntrinsics& pk = sim.camera()->intrinsics();
-  cc::CameraIntrinsics k;
-  k.width = static_cast<uint32_t>(pk.width);
-  k.height = static_cast<uint32_t>(pk.height);
-  k.fx_px = pk.fx_px;
-  k.fy_px = pk.fy_px;
-  k.cx_px = pk.cx_px;
-  k.cy_px = pk.cy_px;
+  cc::CameraIntrinsics k = cs::to_camera_intrinsics(sim.camera()->intrinsics());
   const cp::CameraModel pinhole = cp::make_camera_model(k);
   k.distortion_model = "plumb_bob";
   k.distortion = {-0.05, 0.02, 0.0005, -0.0003, 0.0};  // a D435-like small distortion, for its cost only

@@ -20,6 +20,7 @@
 #include "cornfusion/projection/camera_model.hpp"
 #include "cornfusion/projection/projection.hpp"
 #include "cornfusion/projection/screening.hpp"
+#include "cornfusion/sim/camera_intrinsics.hpp"
 #include "cornfusion/sim/field.hpp"
 #include "cornfusion/sim/simulation.hpp"
 
@@ -32,15 +33,28 @@ namespace cs = cornfusion::sim;
 /// The leaves and stalks of the ground-truth instance image with at least `min_pixels`, as outer contours.
 /// The simulated camera's pinhole model, as ContourScreening builds it from CameraInfo.
 cp::CameraModel camera_model_of(const cs::Simulation& sim) {
-  const cs::PinholeIntrinsics& k = sim.camera()->intrinsics();
-  cc::CameraIntrinsics ci;
-  ci.width = static_cast<uint32_t>(k.width);
-  ci.height = static_cast<uint32_t>(k.height);
-  ci.fx_px = k.fx_px;
-  ci.fy_px = k.fy_px;
-  ci.cx_px = k.cx_px;
-  ci.cy_px = k.cy_px;
-  return cp::make_camera_model(ci);
+  return cp::make_camera_model(cs::to_camera_intrinsics(sim.camera()->intrinsics()));
+}
+
+/// The outer contours of a binary mask with at least `min_points` vertices, in pixel coordinates.
+std::vector<cc::Contour> outer_contours(const cv::Mat& mask, std::size_t min_points) {
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  std::vector<cc::Contour> out;
+  for (const auto& c : contours) {
+    if (c.size() < min_points) continue;
+    cc::Contour f;
+    for (const auto& q : c) f.emplace_back(static_cast<float>(q.x), static_cast<float>(q.y));
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
+/// A LiDAR sweep projected into the simulated camera with the published extrinsics.
+cp::ImagePoints project_sweep(const cs::Simulation& sim, const cs::LidarSweep& sweep, const cp::CameraModel& cam) {
+  std::vector<Eigen::Vector3f> points;
+  for (std::size_t i = 0; i < sweep.scan.size(); ++i) points.emplace_back(sweep.scan.x_m[i], sweep.scan.y_m[i], sweep.scan.z_m[i]);
+  return cp::project_points(points, sim.published_extrinsics().T_camera_optical_lidar, cam);
 }
 
 cc::InstanceSet truth_instances(const cs::Simulation& sim, const cv::Mat& instance_id, int min_pixels) {
@@ -54,18 +68,10 @@ cc::InstanceSet truth_instances(const cs::Simulation& sim, const cv::Mat& instan
   for (const auto& [id, n] : pixels) {
     const uint8_t cls = sim.instance_class(static_cast<uint32_t>(id));
     if (id == 0 || n < min_pixels || (cls != cs::kClassLeaf && cls != cs::kClassStalk)) continue;
-    const cv::Mat mask = instance_id == id;
-    std::vector<std::vector<cv::Point>> contours;
-    cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
     cc::Instance in;
     in.id = static_cast<uint32_t>(id);
     in.object_class = static_cast<cc::ObjectClass>(cls);
-    for (const auto& c : contours) {
-      if (c.size() < 3) continue;
-      cc::Contour f;
-      for (const auto& p : c) f.emplace_back(static_cast<float>(p.x), static_cast<float>(p.y));
-      in.contours.push_back(std::move(f));
-    }
+    in.contours = outer_contours(instance_id == id, 3);
     set.instances.push_back(std::move(in));
   }
   return set;
@@ -103,9 +109,7 @@ TEST(ProjectionOnTheSimulator, ScreenedLidarPointsBelongToTheirObjects) {
   const cc::InstanceSet instances = truth_instances(sim, shot.frame.instance_id, 150);
   ASSERT_GE(instances.instances.size(), 5u);
 
-  std::vector<Eigen::Vector3f> points;
-  for (std::size_t i = 0; i < sweep.scan.size(); ++i) points.emplace_back(sweep.scan.x_m[i], sweep.scan.y_m[i], sweep.scan.z_m[i]);
-  const cp::ImagePoints img = cp::project_points(points, sim.published_extrinsics().T_camera_optical_lidar, cam);
+  const cp::ImagePoints img = project_sweep(sim, sweep, cam);
   ASSERT_GT(img.pixels_px.size(), 500u);
   // The projection agrees with the camera: of the in-view LiDAR points whose depth matches the camera's
   // noise-free depth at their pixel (3 cm: 3 sigma of the LiDAR's 1 cm), those that hit the same object as
@@ -118,7 +122,7 @@ TEST(ProjectionOnTheSimulator, ScreenedLidarPointsBelongToTheirObjects) {
     same += static_cast<uint32_t>(shot.frame.instance_id.at<int32_t>(v, u)) == sweep.scan.instance_id[img.source_index[j]];
   }
   std::printf("in view %zu of %zu LiDAR points; co-visible %zu, on the camera's object %zu\n", img.pixels_px.size(),
-              points.size(), covisible, same);
+              sweep.scan.size(), covisible, same);
   ASSERT_GT(covisible, img.pixels_px.size() / 3);
   EXPECT_GT(static_cast<double>(same) / static_cast<double>(covisible), 0.98);
 
@@ -199,19 +203,10 @@ TEST(ProjectionOnTheSimulator, DepthGateDropsWhatAWideContourLetsIn) {
     cv::Mat m = shot.frame.instance_id == static_cast<int32_t>(in.id);
     cv::morphologyEx(m, m, cv::MORPH_CLOSE, disc);
     cv::dilate(m, m, grow);
-    std::vector<std::vector<cv::Point>> contours;
-    cv::findContours(m, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
-    in.contours.clear();
-    for (const auto& c : contours) {
-      cc::Contour f;
-      for (const auto& q : c) f.emplace_back(static_cast<float>(q.x), static_cast<float>(q.y));
-      if (f.size() >= 3) in.contours.push_back(std::move(f));
-    }
+    in.contours = outer_contours(m, 3);
   }
   ASSERT_GE(leaves, 5u);
-  std::vector<Eigen::Vector3f> points;
-  for (std::size_t i = 0; i < sweep.scan.size(); ++i) points.emplace_back(sweep.scan.x_m[i], sweep.scan.y_m[i], sweep.scan.z_m[i]);
-  const cp::ImagePoints img = cp::project_points(points, sim.published_extrinsics().T_camera_optical_lidar, cam);
+  const cp::ImagePoints img = project_sweep(sim, sweep, cam);
   const cp::DepthRays rays(cam);
 
   // Without the rule: the LiDAR points that pass the occlusion check, unclustered, and how far they lie outside the
@@ -319,19 +314,10 @@ TEST(ProjectionOnTheSimulator, LeafNearerThanTheDepthNearLimitGetsNoBackgroundPo
   // Its contour traced from the mask grown by 1 px: a segmenter's boundary error lets in a rim of the floor.
   cv::Mat grown;
   cv::dilate(mask, grown, cv::getStructuringElement(cv::MORPH_RECT, {3, 3}));
-  std::vector<std::vector<cv::Point>> contours;
-  cv::findContours(grown, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
   cc::InstanceSet instances = truth;
-  instances.instances[0].contours.clear();
-  for (const auto& c : contours) {
-    cc::Contour f;
-    for (const auto& q : c) f.emplace_back(static_cast<float>(q.x), static_cast<float>(q.y));
-    instances.instances[0].contours.push_back(std::move(f));
-  }
+  instances.instances[0].contours = outer_contours(grown, 1);
 
-  std::vector<Eigen::Vector3f> points;
-  for (std::size_t i = 0; i < sweep.scan.size(); ++i) points.emplace_back(sweep.scan.x_m[i], sweep.scan.y_m[i], sweep.scan.z_m[i]);
-  const cp::ImagePoints img = cp::project_points(points, sim.published_extrinsics().T_camera_optical_lidar, cam);
+  const cp::ImagePoints img = project_sweep(sim, sweep, cam);
   const cp::DepthRays rays(cam);
 
   // Without the coverage rule: what the leaf gets is floor, metres behind it.
