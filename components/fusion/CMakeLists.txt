@@ -6,7 +6,7 @@
 find_package(PCL 1.13 REQUIRED COMPONENTS common registration)
 cornfusion_library(cornfusion_fusion
   SOURCES src/voxel_nearest.cpp src/pose6.cpp src/ndt.cpp src/pcl_ndt.cpp src/gyro_integration.cpp
-    src/confidence_fusion.cpp src/motion_fusion.cpp
+    src/confidence_fusion.cpp src/object_noise.cpp src/motion_fusion.cpp
   DEPS Eigen3::Eigen
   PRIVATE_DEPS pcl_common pcl_registration)
 # GCC 12 reports a false maybe-uninitialized inside Eigen's JacobiSVD as PCL's NDT template

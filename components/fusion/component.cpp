@@ -26,7 +26,9 @@
 //   extrinsics_missing         no /tf_static path F <- IMU (no gyro comparison) or base_frame <- F
 //   bad_transform              a /tf_static entry that is not a rigid transform (ignored)
 //   time_reset, interval_gap   a stamp not after the previous frame's / more than max_interval_s after it
-// Also: tf_static_transforms, imu_slices_in, frames_in, frames_out, registration_<sensor>_<status>, sensor_<sensor>_<state>, fusion_<case>.
+// Also: tf_static_transforms, imu_slices_in, frames_in, frames_out, registration_<sensor>_<status>, sensor_<sensor>_<state>, fusion_<case>;
+//   fusion_mode object_noise_model: objects_lidar_sigma_from_history / objects_lidar_sigma_from_model (an object's
+//   LiDAR sigma learnt from its disagreement with the depth camera over history_min_frames or more, or not yet).
 // Gyro bias (gyro_bias_mode estimate_stationary, GyroBiasEstimator): a frame's interval is integrated with the
 //   estimate from the samples before it; then its samples, in stamp order, go to the estimator, its interval
 //   marked moving when the registration moved faster than zupt_max_registered_speed_mps. Counters set to the
@@ -379,6 +381,10 @@ class MotionFusion : public runtime::Component {
     m.sensors().push_back(sensor_message("depth", frame, r.depth));
     m.fusion_mode(p_.mode);
     for (const auto& o : r.objects) {
+      if (p_.mode == "object_noise_model" && std::isfinite(o.lidar_sigma_m)) {
+        count(o.history_frames >= static_cast<std::size_t>(p_.history_min_frames) ? "objects_lidar_sigma_from_history"
+                                                                                 : "objects_lidar_sigma_from_model");
+      }
       corn_msgs::msg::ObjectWeight w;
       w.instance_id(o.id);
       w.lidar_weight(o.weights.lidar);

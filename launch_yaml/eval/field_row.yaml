@@ -7,7 +7,7 @@
 #                       [odometry:=ground_truth|motion_estimate]
 arguments:
   seed: {default: "1", description: "field, sensor-noise and error-model seed"}
-  depth_rms_k_per_m: {default: "0.005", description: "simulated depth RMS error = k z^2 [1/m] (noise sweeps)"}
+  depth_rms_k_per_m: {default: "0.01", description: "simulated depth RMS error = k z^2 [1/m] (noise sweeps)"}
   free_running: {default: "true", description: "run sim time as fast as the graph computes"}
   duration_s: {default: "0", description: "sim seconds to run (0 = the whole protocol)"}
   out_dir: {default: "eval/field_row", description: "report folder"}
@@ -42,7 +42,7 @@ arguments:
   track_gate_m: {default: "0.12", description: "stalk tracking association gate [m] (below half the plant spacing)"}
   track_reassociate_gate_m: {default: "0.18", description: "stalk tracking: second gate for stalks left unmatched [m]"}
   odometry: {default: "motion_estimate", description: "stalk tracking odometry: motion_estimate (/fusion/motion, as on the robot) or ground_truth (the simulator's pose: the association alone)"}
-  fusion_mode: {default: "inverse_error", description: "confidence weights: inverse_error, paper_literal, noise_model"}
+  fusion_mode: {default: "object_noise_model", description: "confidence weights: inverse_error (the component default), paper_literal, noise_model, object_noise_model (the evaluation's choice, docs/results.md)"}
   gyro_bias_mode: {default: "estimate_stationary", description: "MotionFusion's gyro bias: estimate_stationary or fixed (0)"}
 
 include:

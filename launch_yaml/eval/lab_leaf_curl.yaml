@@ -4,7 +4,7 @@
 #   corn eval lab_leaf_curl [segmenter:=oracle|yolov8_onnx] [merge_method:=circles|exact_offset] [seed:=2]
 arguments:
   seed: {default: "1", description: "field, sensor-noise and error-model seed"}
-  depth_rms_k_per_m: {default: "0.005", description: "simulated depth RMS error = k z^2 [1/m] (noise sweeps)"}
+  depth_rms_k_per_m: {default: "0.01", description: "simulated depth RMS error = k z^2 [1/m] (noise sweeps)"}
   free_running: {default: "true", description: "run sim time as fast as the graph computes"}
   duration_s: {default: "0", description: "sim seconds to run (0 = the whole protocol)"}
   out_dir: {default: "eval/lab_leaf_curl", description: "report folder"}

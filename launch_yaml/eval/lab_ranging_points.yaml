@@ -4,7 +4,7 @@
 # confidence weights: registration per sensor against the previous frame, compared with the gyro) — and the Evaluator compares
 # each with the truth objects (mean distance and the four hull feature points), per measurement point and split
 # at 30 cm. Recognition ICP is scored too.
-#   corn eval lab_ranging_points [fusion_mode:=noise_model] [registration:=pcl_ndt] [seed:=2]
+#   corn eval lab_ranging_points [fusion_mode:=inverse_error] [registration:=pcl_ndt] [seed:=2]
 arguments:
   seed: {default: "1", description: "field, sensor-noise and error-model seed"}
   free_running: {default: "true", description: "run sim time as fast as the graph computes"}
@@ -13,12 +13,12 @@ arguments:
   segmenter: {default: "oracle", description: "segmentation backend: oracle or yolov8_onnx"}
   segmentation_params: {default: "config/segmentation/oracle.yaml", description: "the segmenter's parameter file"}
   lidar_weight: {default: "0.5", description: "fixed LiDAR weight where no confidence weight exists"}
-  fusion_mode: {default: "inverse_error", description: "confidence weights: inverse_error, paper_literal, noise_model"}
+  fusion_mode: {default: "object_noise_model", description: "confidence weights: inverse_error (the component default), paper_literal, noise_model, object_noise_model (the evaluation's choice, docs/results.md)"}
   gyro_bias_mode: {default: "estimate_stationary", description: "MotionFusion's gyro bias: estimate_stationary or fixed (0)"}
   error_window_frames: {default: "1", description: "confidence weights from the mean rotation error of the last n frames"}
   registration: {default: "ndt_lm", description: "registration per sensor: ndt_lm or pcl_ndt"}
   main_cluster: {default: "largest", description: "screening: an object's main cluster, largest or nearest"}
-  depth_rms_k_per_m: {default: "0.005", description: "simulated depth RMS error = k z^2 [1/m] (noise sweeps)"}
+  depth_rms_k_per_m: {default: "0.01", description: "simulated depth RMS error = k z^2 [1/m] (noise sweeps)"}
   lidar_far_accuracy_m: {default: "0.02", description: "simulated LiDAR accuracy (2 sigma) from 0.5 m [m]"}
   gyro_noise_density: {default: "0.00024", description: "simulated gyro noise density [rad/s/sqrt(Hz)]"}
 

@@ -9,7 +9,7 @@
 arguments:
   ranging_mode: {default: "fused", description: "fused, lidar or depth"}
   lidar_weight: {default: "0.5", description: "fixed LiDAR weight where a frame has no confidence weights"}
-  fusion_mode: {default: "inverse_error", description: "confidence weights: inverse_error, paper_literal, noise_model"}
+  fusion_mode: {default: "object_noise_model", description: "confidence weights: inverse_error (the component default), paper_literal, noise_model, object_noise_model (the evaluation's choice, docs/results.md)"}
   registration: {default: "ndt_lm", description: "registration per sensor: ndt_lm or pcl_ndt"}
 
 processes:

@@ -8,7 +8,7 @@ arguments:
   duration_s: {default: "0", description: "sim seconds to run (0 = to the scenario's end, or for ever)"}
   lockstep_topic: {default: "", description: "free-running: wait for each frame's acknowledgement on this topic (evaluation)"}
   # Sensor noise (the simulator's defaults: D435, TM16, BMI088), for sweeps.
-  depth_rms_k_per_m: {default: "0.005", description: "depth RMS error = k z^2 [1/m]"}
+  depth_rms_k_per_m: {default: "0.01", description: "depth RMS error = k z^2 [1/m]"}
   lidar_far_accuracy_m: {default: "0.02", description: "LiDAR accuracy (2 sigma) from 0.5 m [m]"}
   lidar_near_accuracy_m: {default: "0.05", description: "LiDAR accuracy (2 sigma) below 0.5 m [m]"}
   gyro_noise_density: {default: "0.00024", description: "gyro white noise density [rad/s/sqrt(Hz)]"}

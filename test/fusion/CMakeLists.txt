@@ -12,6 +12,7 @@ cornfusion_gtest(test_fusion_imu SOURCES test_fusion_imu.cpp DEPS cornfusion_fus
 cornfusion_gtest(test_fusion_weights SOURCES test_fusion_weights.cpp DEPS cornfusion_fusion)
 # FrameFusion (the MotionFusion stage's per-frame logic) on a constructed scene with a known motion.
 cornfusion_gtest(test_fusion_motion SOURCES test_fusion_motion.cpp DEPS cornfusion_fusion)
+cornfusion_gtest(test_fusion_object_noise SOURCES test_fusion_object_noise.cpp DEPS cornfusion_fusion)
 # ---- end fusion algorithms -----------------------------------------------------------------------
 
 # ---- fusion component (cornfusion_fusion_component) ----------------------------------------------

@@ -120,15 +120,16 @@ TEST(FusionWeights, BothErrorsZeroIsHalfHalf) {
 // (z = 2.5 m: 31 mm); they are equal at z = 2 m (sigma_D = 2 cm).
 TEST(FusionWeights, NoiseModelFollowsTheRangeErrorModels) {
   const auto p = mode("noise_model");
+  // Default models: depth sigma = 0.01 z^2, LiDAR 2 cm beyond 0.5 m.
   const auto near = cf::compute_fusion_weights(ev(0.001, 1.0), ev(0.001, 1.0), p);
-  EXPECT_NEAR(near.lidar, (1 / 4e-4) / (1 / 4e-4 + 1 / 2.5e-5), 1e-12);
-  const auto equal = cf::compute_fusion_weights(ev(0.001, 2.0), ev(0.001, 2.0), p);
+  EXPECT_NEAR(near.lidar, (1 / 4e-4) / (1 / 4e-4 + 1 / 1e-4), 1e-12);
+  const auto equal = cf::compute_fusion_weights(ev(0.001, std::sqrt(2.0)), ev(0.001, std::sqrt(2.0)), p);
   EXPECT_NEAR(equal.lidar, 0.5, 1e-12);
-  const auto far = cf::compute_fusion_weights(ev(0.001, 2.5), ev(0.001, 2.5), p);
+  const auto far = cf::compute_fusion_weights(ev(0.001, 2.0), ev(0.001, 2.0), p);
   EXPECT_GT(far.lidar, 0.5);
   // Within 0.5 m the LiDAR's sigma is 5 cm.
   const auto close = cf::compute_fusion_weights(ev(0.0, 0.4), ev(0.0, 0.4), p);
-  EXPECT_NEAR(close.lidar, (1 / 2.5e-3) / (1 / 2.5e-3 + 1 / std::pow(0.005 * 0.16, 2)), 1e-12);
+  EXPECT_NEAR(close.lidar, (1 / 2.5e-3) / (1 / 2.5e-3 + 1 / std::pow(0.01 * 0.16, 2)), 1e-12);
   // Invalid range for noise_model.
   EXPECT_THROW(cf::compute_fusion_weights(ev(0.0, 0.0), ev(0.0, 1.0), p), std::invalid_argument);
   EXPECT_THROW(cf::compute_fusion_weights(ev(0.0, 1.0), ev(0.0, kNaN), p), std::invalid_argument);

@@ -53,6 +53,13 @@ void check_range(const SensorEvidence& s, const char* which) {
   }
 }
 
+void check_sigma(const SensorEvidence& s, const char* which) {
+  if (!(std::isfinite(s.object_sigma_m) && s.object_sigma_m > 0.0)) {
+    throw std::invalid_argument(std::string("fusion weights (object_noise_model): the ") + which +
+                                " object sigma must be finite and > 0, got " + std::to_string(s.object_sigma_m));
+  }
+}
+
 }  // namespace
 
 FusionWeights compute_fusion_weights(const SensorEvidence& lidar, const SensorEvidence& depth,
@@ -67,11 +74,19 @@ FusionWeights compute_fusion_weights(const SensorEvidence& lidar, const SensorEv
 
   const double eL = lidar.rotation_error_rad;
   const double eD = depth.rotation_error_rad;
-  if (params.mode == "noise_model") {
-    check_range(lidar, "LiDAR");
-    check_range(depth, "depth");
-    const double sD = params.depth_k_per_m * depth.range_m * depth.range_m;
-    const double sL = lidar.range_m <= params.lidar_near_limit_m ? params.lidar_sigma_near_m : params.lidar_sigma_far_m;
+  if (params.mode == "noise_model" || params.mode == "object_noise_model") {
+    double sD = 0.0, sL = 0.0;
+    if (params.mode == "noise_model") {
+      check_range(lidar, "LiDAR");
+      check_range(depth, "depth");
+      sD = params.depth_k_per_m * depth.range_m * depth.range_m;
+      sL = lidar.range_m <= params.lidar_near_limit_m ? params.lidar_sigma_near_m : params.lidar_sigma_far_m;
+    } else {
+      check_sigma(lidar, "LiDAR");
+      check_sigma(depth, "depth");
+      sD = depth.object_sigma_m;
+      sL = lidar.object_sigma_m;
+    }
     auto agreement = [&](double e) {
       const double r = e / params.agreement_scale_rad;
       return 1.0 / (1.0 + r * r);

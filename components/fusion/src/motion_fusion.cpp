@@ -88,7 +88,33 @@ SensorMotionResult register_sensor(const Points& previous, const Points& current
 
 }  // namespace
 
-FrameFusion::FrameFusion(MotionFusionParams params) : params_(std::move(params)) { validate(params_); }
+namespace {
+
+ObjectHistoryParams history_params(const MotionFusionParams& p) {
+  validate(p);
+  ObjectHistoryParams h;
+  h.window_frames = p.history_window_frames;
+  h.min_frames = p.history_min_frames;
+  h.association_gate_m = p.history_gate_m;
+  h.max_missed_frames = p.history_max_missed_frames;
+  return h;
+}
+
+Eigen::Vector3d finite_centroid(const Points& points) {
+  Eigen::Vector3d s = Eigen::Vector3d::Zero();
+  std::size_t n = 0;
+  for (const auto& p : points) {
+    if (!p.allFinite()) continue;
+    s += p;
+    ++n;
+  }
+  return n == 0 ? Eigen::Vector3d::Constant(kNaN) : Eigen::Vector3d(s / static_cast<double>(n));
+}
+
+}  // namespace
+
+FrameFusion::FrameFusion(MotionFusionParams params)
+    : params_(std::move(params)), object_history_(history_params(params_)) {}
 
 void FrameFusion::reset() {
   previous_stamp_s_.reset();
@@ -96,6 +122,7 @@ void FrameFusion::reset() {
   previous_depth_.clear();
   lidar_errors_.clear();
   depth_errors_.clear();
+  object_history_.reset();
 }
 
 void FrameFusion::window_error(SensorMotionResult& sensor, std::deque<double>& history) const {
@@ -105,6 +132,53 @@ void FrameFusion::window_error(SensorMotionResult& sensor, std::deque<double>& h
   double sum = 0.0;
   for (double e : history) sum += e;
   sensor.weight_error_rad = sum / static_cast<double>(history.size());
+}
+
+void FrameFusion::object_noise_weights(const FusionFrame& frame, const std::vector<Points>& lidar_per_object,
+                                       FrameFusionResult& out) {
+  const std::size_t n = frame.objects.size();
+  std::vector<ObjectObservation> observations(n);
+  std::vector<double> lidar_range(n, kNaN);
+  for (std::size_t i = 0; i < n; ++i) {
+    // The depth camera's points of the object as screened (not downsampled): what its mean is taken over.
+    const Points& depth = frame.objects[i].depth_m;
+    const Eigen::Vector3d cD = finite_centroid(depth), cL = finite_centroid(lidar_per_object[i]);
+    ObjectObservation& ob = observations[i];
+    ob.centroid_m = cD.allFinite() ? cD : cL;
+    ob.depth_sigma_m = depth_object_sigma_m(depth, params_);
+    if (cD.allFinite() && cL.allFinite() && cD.norm() > 0.0) ob.delta_m = (cL - cD).dot(cD.normalized());
+    if (cL.allFinite()) lidar_range[i] = std::max(1e-3, cL.norm());
+  }
+  // Followed as if the rig stood between frames: at 0.1 m/s and 10 Hz it moves 1 cm, well inside the gate,
+  // whereas a registration that went wrong (rotation errors of 0.08 rad seen on lab frames) would move the
+  // tracks by more than the gate.
+  const std::vector<ObjectHistoryStats> stats = object_history_.update(observations, Eigen::Isometry3d::Identity());
+  out.objects.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    ObjectWeightResult w;
+    w.id = frame.objects[i].id;
+    w.track = stats[i].track;
+    w.history_frames = stats[i].frames;
+    // A sensor takes part wherever it has points of the object: its object sigma needs no registration. Its
+    // IMU agreement counts where its registration was compared with the gyro, else it is neutral (error 0).
+    SensorEvidence l, d;
+    l.available = std::isfinite(lidar_range[i]);
+    d.available = std::isfinite(observations[i].depth_sigma_m);
+    const bool both = out.lidar.state == SensorState::kAvailable && out.depth.state == SensorState::kAvailable;
+    l.rotation_error_rad = both ? out.lidar.weight_error_rad : 0.0;
+    d.rotation_error_rad = both ? out.depth.weight_error_rad : 0.0;
+    if (l.available) {
+      l.object_sigma_m = lidar_object_sigma_m(stats[i], lidar_range[i], lidar_per_object[i].size(),
+                                              params_.history_min_frames, params_);
+      w.lidar_sigma_m = l.object_sigma_m;
+    }
+    if (d.available) {
+      d.object_sigma_m = observations[i].depth_sigma_m;
+      w.depth_sigma_m = d.object_sigma_m;
+    }
+    w.weights = compute_fusion_weights(l, d, params_);
+    out.objects.push_back(w);
+  }
 }
 
 FrameFusionResult FrameFusion::process(const FusionFrame& frame) {
@@ -158,24 +232,15 @@ FrameFusionResult FrameFusion::process(const FusionFrame& frame) {
   // Step 5: weights of the frame and of each object, from the sensors' (windowed) rotation errors.
   window_error(out.lidar, lidar_errors_);
   window_error(out.depth, depth_errors_);
-  out.frame_weights = compute_fusion_weights(evidence(out.lidar, lidar_all), evidence(out.depth, depth_all), params_);
+  // The frame's weights (its motion, the sensors' frame weights): object_noise_model has no history for a whole
+  // frame, so they come from the per-point noise models there, as noise_model's.
+  FusionWeightsParams frame_params = params_;
+  if (frame_params.mode == "object_noise_model") frame_params.mode = "noise_model";
+  out.frame_weights = compute_fusion_weights(evidence(out.lidar, lidar_all), evidence(out.depth, depth_all), frame_params);
   out.lidar.weight = out.frame_weights.lidar;
   out.depth.weight = out.frame_weights.depth;
-  out.objects.reserve(frame.objects.size());
-  for (std::size_t i = 0; i < frame.objects.size(); ++i) {
-    ObjectWeightResult w;
-    w.id = frame.objects[i].id;
-    w.weights = compute_fusion_weights(evidence(out.lidar, lidar_per_object[i]), evidence(out.depth, depth_per_object[i]),
-                                       params_);
-    // Step 7: the object's share of the fused cloud.
-    const WeightedCloud c = fuse_clouds(lidar_per_object[i], depth_per_object[i], w.weights);
-    for (std::size_t k = 0; k < c.points.size(); ++k) {
-      out.fused_cloud.push_back({c.points[k], c.weights[k], static_cast<uint8_t>(k < c.num_lidar ? 0 : 1), w.id});
-    }
-    out.objects.push_back(w);
-  }
 
-  // Step 6: the frame's motion.
+  // Step 6: the frame's motion (from the frame weights).
   const auto registered = [](const SensorMotionResult& s) {
     return (s.state == SensorState::kAvailable || s.state == SensorState::kNoGyro) && s.registration;
   };
@@ -191,6 +256,27 @@ FrameFusionResult FrameFusion::process(const FusionFrame& frame) {
   } else if (q_imu) {
     out.motion.linear() = q_imu->toRotationMatrix();
     out.motion_state = MotionState::kRotationOnly;
+  }
+
+  // Step 5 per object, and step 7: the object's share of the fused cloud.
+  if (params_.mode == "object_noise_model") {
+    object_noise_weights(frame, lidar_per_object, out);
+  } else {
+    out.objects.reserve(frame.objects.size());
+    for (std::size_t i = 0; i < frame.objects.size(); ++i) {
+      ObjectWeightResult w;
+      w.id = frame.objects[i].id;
+      w.weights = compute_fusion_weights(evidence(out.lidar, lidar_per_object[i]),
+                                         evidence(out.depth, depth_per_object[i]), params_);
+      out.objects.push_back(w);
+    }
+  }
+  for (std::size_t i = 0; i < frame.objects.size(); ++i) {
+    const WeightedCloud c = fuse_clouds(lidar_per_object[i], depth_per_object[i], out.objects[i].weights);
+    for (std::size_t k = 0; k < c.points.size(); ++k) {
+      out.fused_cloud.push_back(
+          {c.points[k], c.weights[k], static_cast<uint8_t>(k < c.num_lidar ? 0 : 1), out.objects[i].id});
+    }
   }
 
   previous_stamp_s_ = frame.stamp_s;

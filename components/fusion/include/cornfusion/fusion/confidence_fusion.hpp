@@ -14,6 +14,10 @@
 //     sigma_D = depth_k_per_m z^2 (D435), sigma_L = lidar_sigma_near_m for z <= lidar_near_limit_m
 //     else lidar_sigma_far_m (TM16: +-5 cm in 0.2-0.5 m, +-2 cm beyond), each times the IMU
 //     agreement a = 1 / (1 + (e / agreement_scale_rad)^2): w_L = a_L/s_L^2 / (a_L/s_L^2 + a_D/s_D^2).
+//   "object_noise_model": the same with each sensor's sigma of its MEAN over the object
+//     (SensorEvidence::object_sigma_m, object_noise.hpp): the depth camera's from its noise model with
+//     spatially correlated errors, the LiDAR's from its disagreement with the depth camera on the object
+//     over its last frames.
 // Degenerate cases: both errors 0 (inverse_error, paper_literal): 0.5 / 0.5; one sensor unavailable
 // (missing, or its registration failed): the other gets 1; both unavailable: 0 / 0 and every fused
 // value NaN.
@@ -33,18 +37,20 @@
 namespace cornfusion::fusion {
 
 struct FusionWeightsParams {
-  std::string mode = "inverse_error";   ///< "inverse_error" | "paper_literal" | "noise_model"
-  double depth_k_per_m = 0.005;         ///< noise_model: depth sigma = k z^2 [1/m]
+  std::string mode = "inverse_error";   ///< "inverse_error" | "paper_literal" | "noise_model" | "object_noise_model"
+  double depth_k_per_m = 0.01;          ///< noise_model: depth sigma = k z^2 [1/m]
   double lidar_sigma_near_m = 0.05;     ///< noise_model: LiDAR sigma up to lidar_near_limit_m [m]
   double lidar_sigma_far_m = 0.02;      ///< noise_model: LiDAR sigma beyond it [m]
   double lidar_near_limit_m = 0.5;      ///< [m]
   double agreement_scale_rad = 0.01;    ///< noise_model: error at which a sensor's weight factor halves [rad]
+  double depth_correlated_fraction = 0.5;  ///< object_noise_model: share of the depth variance correlated in patches
+  double depth_correlation_rad = 0.06;  ///< object_noise_model: angular size of such a patch [rad]
 
   template <typename B>
   static void describe(B& p) {
     using P = FusionWeightsParams;
     p.field("fusion_mode", &P::mode, "fusion weights: inverse to the IMU error, the paper's eq. 19, or noise model x IMU agreement")
-        .choices({"inverse_error", "paper_literal", "noise_model"});
+        .choices({"inverse_error", "paper_literal", "noise_model", "object_noise_model"});
     p.field("depth_k_per_m", &P::depth_k_per_m, "noise_model: depth error sigma = k z^2 [1/m]").greater_than(0.0).max(1.0);
     p.field("lidar_sigma_near_m", &P::lidar_sigma_near_m, "noise_model: LiDAR sigma up to lidar_near_limit_m [m]")
         .greater_than(0.0).max(1.0);
@@ -52,6 +58,10 @@ struct FusionWeightsParams {
     p.field("lidar_near_limit_m", &P::lidar_near_limit_m, "noise_model: LiDAR near / far boundary [m]").range(0.0, 100.0);
     p.field("agreement_scale_rad", &P::agreement_scale_rad, "noise_model: rotation error halving a sensor's weight [rad]")
         .greater_than(0.0).max(3.2);
+    p.field("depth_correlated_fraction", &P::depth_correlated_fraction,
+            "object_noise_model: share of the depth error variance correlated over patches").range(0.0, 1.0);
+    p.field("depth_correlation_rad", &P::depth_correlation_rad,
+            "object_noise_model: angular size of a patch of correlated depth error [rad]").greater_than(0.0).max(3.2);
   }
 };
 
@@ -65,6 +75,7 @@ struct SensorEvidence {
   bool available = false;              ///< false: no points, or its registration failed
   double rotation_error_rad = kNaN;    ///< >= 0 when available
   double range_m = kNaN;               ///< noise_model: the object's range from this sensor, > 0
+  double object_sigma_m = kNaN;        ///< object_noise_model: sigma of the sensor's mean over the object, > 0
 };
 
 enum class FusionCase { kBoth, kBothZeroError, kLidarOnly, kDepthOnly, kNone };
@@ -87,7 +98,8 @@ Eigen::Vector3d rotation_error_componentwise_rad(const Eigen::Matrix3d& R_regist
 
 /// The weights for one frame / object (see the file comment).
 /// @throws std::invalid_argument as validate(), or for an available sensor with a negative or
-///         non-finite error, or (noise_model) a range that is not finite and > 0.
+///         non-finite error, or (noise_model) a range that is not finite and > 0, or
+///         (object_noise_model) an object sigma that is not finite and > 0.
 FusionWeights compute_fusion_weights(const SensorEvidence& lidar, const SensorEvidence& depth,
                                      const FusionWeightsParams& params);
 

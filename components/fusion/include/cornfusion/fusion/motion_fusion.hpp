@@ -22,7 +22,14 @@
 //      forgotten at a time reset): the frame's, and per object: an object with no
 //      point of a sensor does not use that sensor (the other gets 1); noise_model evaluates the sensors'
 //      error models at the object's range = |centroid of its points in F| per sensor (F's origin: the
-//      LiDAR's range is taken from the same origin, a few cm off the LiDAR's own).
+//      LiDAR's range is taken from the same origin, a few cm off the LiDAR's own); object_noise_model
+//      (object_noise.hpp) uses each sensor's sigma of its mean over the object: the depth camera's from
+//      the object's (full, not downsampled) depth points, the LiDAR's from the object's disagreement with
+//      the depth camera over its last history_window_frames frames (objects followed by ObjectHistory as if
+//      the rig stood between frames, within history_gate_m; forgotten at a time reset). There a sensor takes
+//      part wherever it has points of the object (its sigma needs no registration), and the IMU agreement
+//      factors apply only when both sensors' registrations were compared with the gyro. The frame's own
+//      weights (step 6) use noise_model's per-point models (no history for a whole frame).
 //   6. the frame's motion in F: translation w_L t_L + w_D t_D of the available registrations (frame
 //      weights), rotation the gyro's (or, without it, the registration of the larger weight).
 //   7. the fused cloud: per object fuse_clouds(LiDAR points, downsampled depth points, object weights),
@@ -45,6 +52,7 @@
 #include "cornfusion/fusion/confidence_fusion.hpp"
 #include "cornfusion/fusion/gyro_integration.hpp"
 #include "cornfusion/fusion/ndt.hpp"
+#include "cornfusion/fusion/object_noise.hpp"
 #include "cornfusion/fusion/voxel_nearest.hpp"
 
 namespace cornfusion::fusion {
@@ -56,6 +64,10 @@ struct MotionFusionParams : RegistrationParams, FusionWeightsParams, GyroIntegra
   double max_interval_s = 1.0;          ///< a longer interval to the previous frame: no registration (gap) [s]
   bool accept_degenerate = false;       ///< a degenerate registration counts as available
   int error_window_frames = 1;          ///< weights from the mean rotation error of the last n frames per sensor
+  int history_window_frames = 10;       ///< object_noise_model: frames of an object's LiDAR-depth disagreement
+  int history_min_frames = 3;           ///< object_noise_model: fewer frames: the LiDAR's per-point sigma
+  double history_gate_m = 0.05;         ///< object_noise_model: largest centroid step of a followed object [m]
+  int history_max_missed_frames = 5;    ///< object_noise_model: an object unseen longer is forgotten
 
   template <typename B>
   static void describe(B& p) {
@@ -73,6 +85,15 @@ struct MotionFusionParams : RegistrationParams, FusionWeightsParams, GyroIntegra
     p.field("error_window_frames", &P::error_window_frames,
             "weights from each sensor's mean rotation error over its last n available frames (1 = this frame's, the paper)")
         .range(1, 10000);
+    p.field("history_window_frames", &P::history_window_frames,
+            "object_noise_model: frames of an object's LiDAR-depth disagreement giving the LiDAR's sigma").range(1, 10000);
+    p.field("history_min_frames", &P::history_min_frames,
+            "object_noise_model: with fewer frames the LiDAR gets its per-point sigma").range(1, 10000);
+    p.field("history_gate_m", &P::history_gate_m,
+            "object_noise_model: largest centroid step of an object between frames (after the motion) [m]")
+        .greater_than(0.0).max(10.0);
+    p.field("history_max_missed_frames", &P::history_max_missed_frames,
+            "object_noise_model: frames an object may be unseen before its history is forgotten").range(0, 10000);
   }
 };
 
@@ -119,6 +140,11 @@ struct SensorMotionResult {
 struct ObjectWeightResult {
   uint32_t id = 0;
   FusionWeights weights;
+  // object_noise_model only (else 0 / NaN):
+  uint64_t track = 0;                 ///< ObjectHistory's track of the object (0: not followed)
+  std::size_t history_frames = 0;     ///< frames of disagreement history behind lidar_sigma_m
+  double lidar_sigma_m = kNaN;        ///< sigma of the LiDAR's mean over the object used for the weights
+  double depth_sigma_m = kNaN;        ///< sigma of the depth camera's mean over the object
 };
 
 struct FusedPoint {
@@ -161,11 +187,15 @@ class FrameFusion {
  private:
   /// Appends an available sensor's error to its window and sets its weight_error_rad to the window's mean.
   void window_error(SensorMotionResult& sensor, std::deque<double>& history) const;
+  /// Step 5 per object for object_noise_model: the sensors' object sigmas, the history, the weights.
+  void object_noise_weights(const FusionFrame& frame, const std::vector<std::vector<Eigen::Vector3d>>& lidar_per_object,
+                            FrameFusionResult& out);
 
   MotionFusionParams params_;
   std::optional<double> previous_stamp_s_;
   std::vector<Eigen::Vector3d> previous_lidar_, previous_depth_;
   std::deque<double> lidar_errors_, depth_errors_;  ///< the last error_window_frames available errors
+  ObjectHistory object_history_;  ///< object_noise_model's objects followed over frames
 };
 
 }  // namespace cornfusion::fusion

@@ -69,7 +69,7 @@ PinholeIntrinsics pinhole_from_fov(int width, int height, double hfov_deg, doubl
 
 /// Depth error model of an active stereo camera (D435-like defaults; see the file comment).
 struct DepthNoiseParams {
-  double rms_k_per_m = 0.005;       ///< sigma_z = k z^2: 0.005 /m -> 2 cm (1 %) at 2 m, 5 mm at 1 m
+  double rms_k_per_m = 0.01;        ///< sigma_z = k z^2: 0.01 /m -> 4 cm (2 %) at 2 m, 1 cm at 1 m (D435 spec)
   double min_z_m = 0.3;             ///< below: invalid (0)
   double max_z_m = 10.0;            ///< above: invalid (0)
   double near_band_m = 0.1;         ///< sigma grows inside [min_z, min_z + near_band]

@@ -122,7 +122,7 @@ struct SimulationParams {
   int camera_height = 480;
   double camera_hfov_deg = 69.4;
   double camera_vfov_deg = 42.5;
-  double depth_rms_k_per_m = 0.005;
+  double depth_rms_k_per_m = 0.01;
   double depth_min_m = 0.3;
   double depth_correlated_fraction = 0.5;
   int depth_correlation_px = 32;
