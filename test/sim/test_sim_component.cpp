@@ -165,7 +165,12 @@ int64_t grid_ns(std::size_t k, double rate_hz) {
 }
 
 TEST_F(SimComponentTest, PublishesEveryTopicWithConsistentStamps) {
-  const auto rec = run(small_sim(3));
+  // The depth model's parameters that the depth check below relies on, set rather than taken from the defaults.
+  constexpr double kDepthK = 0.01;
+  auto params = small_sim(3);
+  params.emplace_back("depth_rms_k_per_m", kDepthK);
+  params.emplace_back("depth_correlated_fraction", 0.0);  // independent pixels: each error one bounded normal draw
+  const auto rec = run(params);
   ASSERT_EQ(rec->color.size(), kFrames);
   ASSERT_EQ(rec->depth.size(), kFrames);
   ASSERT_EQ(rec->info.size(), kFrames);
@@ -309,9 +314,9 @@ TEST_F(SimComponentTest, PublishesEveryTopicWithConsistentStamps) {
     EXPECT_GT(plant_points, 0u);
   }
   // True depth (32FC1, metres) against the measured 16UC1 depth: within the D435 model's noise (sigma = k z^2,
-  // k = 0.005/m; its normal draws stop at 3.7 sigma; + 1 mm quantisation) wherever both are valid and the pixel
-  // is off the depth edges where the model makes flying pixels (a 4-neighbour jumps by > 3 cm + 3 % of z, or
-  // has no return).
+  // k = kDepthK; without the correlated part the error is one normal draw, which stops at 3.7 sigma; + 1 mm
+  // quantisation) wherever both are valid and the pixel is off the depth edges where the model makes flying
+  // pixels (a 4-neighbour jumps by > 3 cm + 3 % of z, or has no return).
   {
     const auto& td = *rec->true_depth.front();
     const auto& md = *rec->depth.front();
@@ -336,7 +341,7 @@ TEST_F(SimComponentTest, PublishesEveryTopicWithConsistentStamps) {
         }
         if (edge) continue;
         ++compared;
-        within += std::abs(mm * 1e-3 - z) <= 3.8 * 0.005 * z * z + 0.001;
+        within += std::abs(mm * 1e-3 - z) <= 3.8 * kDepthK * z * z + 0.001;
       }
     }
     EXPECT_GT(compared, 1000u);

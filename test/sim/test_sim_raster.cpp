@@ -122,6 +122,31 @@ TEST(SimRaster, ResolvedHitsMatchEmbreeRaysOnTheDefaultField) {
   }
 }
 
+// resolve() takes four pixels a step where it can (SSE2) and single pixels elsewhere: the same keys give the
+// same hits bit for bit whether resolved as one batch or one pixel at a time.
+TEST(SimRaster, ResolveGivesTheSameHitsInOneBatchAsOneByOne) {
+  const RgbdCamera cam{CameraParams{}};
+  const EmbreeScene& scene = default_scene();
+  const PinholeView view = view_of(cam, camera_pose(7.0));
+  std::vector<Eigen::Vector3f> o, d;
+  pixel_rays(view, &o, &d);
+  std::vector<uint32_t> keys(o.size());
+  ASSERT_TRUE(scene.rasterize(view, 50.0f, keys.data()));
+  std::vector<RayHit> batch(o.size()), single(o.size());
+  scene.resolve(o.data(), d.data(), keys.data(), o.size(), 50.0f, batch.data());
+  std::size_t hits = 0;
+  for (std::size_t i = 0; i < o.size(); ++i) {
+    scene.resolve(&o[i], &d[i], &keys[i], 1, 50.0f, &single[i]);
+    const RayHit& a = batch[i];
+    const RayHit& b = single[i];
+    hits += a.hit;
+    ASSERT_TRUE(a.hit == b.hit && a.distance_m == b.distance_m && a.normal_world == b.normal_world &&
+                a.instance_id == b.instance_id && a.object_class == b.object_class && a.plant_id == b.plant_id)
+        << "pixel " << i;
+  }
+  EXPECT_GT(hits, o.size() / 2);
+}
+
 TEST(SimRaster, CameraImagesMatchTheRayCastCamera) {
   const RgbdCamera rays(quiet(CameraVisibility::kRays, ShadowMethod::kRays));
   const RgbdCamera fast(quiet(CameraVisibility::kRaster, ShadowMethod::kRays));

@@ -206,7 +206,7 @@ INSTANTIATE_TEST_SUITE_P(Distances, SimDepthNoise, ::testing::Values(0.5, 1.0, 2
 // frame): every pixel keeps sigma = k z^2, but the mean over a 64 x 64 patch no longer averages the error away.
 TEST(SimDepthNoiseCorrelated, KeepsThePixelRmsAndDoesNotAverageOutOverAPatch) {
   const double z = 1.0;
-  const double sigma_mm = 1000.0 * 0.005 * z * z;
+  const double sigma_mm = 1000.0 * cs::CameraParams{}.depth.rms_k_per_m * z * z;
   for (const double fraction : {0.0, 0.5}) {
     SCOPED_TRACE(fraction);
     cs::CameraParams p = quiet_camera();
@@ -279,6 +279,58 @@ TEST(SimDepthNoiseNear, ErrorGrowsSharplyNearTheLimit) {
   // The model's growth is monotone towards the limit.
   EXPECT_GT(cs::depth_noise_sigma_m(p.depth, 0.301), cs::depth_noise_sigma_m(p.depth, 0.35));
   EXPECT_DOUBLE_EQ(cs::depth_noise_sigma_m(p.depth, 0.29), 0.0);
+}
+
+// Each pixel's draws are its own (the depth pass takes them row by row, apart from the per-pixel arithmetic):
+// with independent pixels (no correlated field) the errors of horizontal and vertical neighbours are
+// uncorrelated, so are the errors of one pixel in two frames, and holes are no more likely next to a hole.
+TEST(SimDepthNoise, DrawsAreIndependentBetweenPixelsAndFrames) {
+  cs::CameraParams p = quiet_camera();
+  p.depth.correlated_fraction = 0.0;
+  p.depth.dropout_base = 0.05;  // enough holes to count hole pairs
+  const cs::RgbdCamera cam(p);
+  std::mt19937_64 rng(3);
+  const cs::RgbdFrame a = cam.render(wall_at(1.0), Eigen::Isometry3d::Identity(), no_shadows(), rng);
+  const cs::RgbdFrame b = cam.render(wall_at(1.0), Eigen::Isometry3d::Identity(), no_shadows(), rng);
+  auto err = [](const cs::RgbdFrame& f, int v, int u) { return static_cast<double>(f.depth_mm.at<uint16_t>(v, u)) - 1000.0; };
+  auto hole = [](const cs::RgbdFrame& f, int v, int u) { return f.depth_mm.at<uint16_t>(v, u) == 0; };
+  // Pearson correlation of pairs where both pixels have a depth.
+  struct Pairs {
+    double n = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0;
+    void add(double x, double y) {
+      n += 1.0;
+      sx += x;
+      sy += y;
+      sxx += x * x;
+      syy += y * y;
+      sxy += x * y;
+    }
+    double rho() const {
+      const double cxy = sxy / n - sx / n * sy / n, cxx = sxx / n - sx / n * sx / n, cyy = syy / n - sy / n * sy / n;
+      return cxy / std::sqrt(cxx * cyy);
+    }
+  };
+  Pairs right, below, next_frame;
+  double holes = 0.0, pixels = 0.0, hole_pairs = 0.0;
+  for (int v = 0; v + 1 < a.depth_mm.rows; ++v) {
+    for (int u = 0; u + 1 < a.depth_mm.cols; ++u) {
+      pixels += 1.0;
+      if (hole(a, v, u)) {
+        holes += 1.0;
+        hole_pairs += hole(a, v, u + 1) ? 1.0 : 0.0;
+        continue;
+      }
+      if (!hole(a, v, u + 1)) right.add(err(a, v, u), err(a, v, u + 1));
+      if (!hole(a, v + 1, u)) below.add(err(a, v, u), err(a, v + 1, u));
+      if (!hole(b, v, u)) next_frame.add(err(a, v, u), err(b, v, u));
+    }
+  }
+  // 5 standard errors of a correlation estimate (1 / sqrt(n)) over ~290k pairs: 0.0093.
+  for (const Pairs* q : {&right, &below, &next_frame}) EXPECT_LT(std::fabs(q->rho()), 5.0 / std::sqrt(q->n)) << q->n;
+  // Holes: the share of holes right of a hole is the hole rate (p0 + p2 z^2 = 0.054) within 5 standard errors.
+  const double rate = holes / pixels;
+  EXPECT_NEAR(rate, 0.054, 5.0 * std::sqrt(0.054 * 0.946 / pixels));
+  EXPECT_LT(binomial_z(hole_pairs, holes * rate, holes * rate * (1.0 - rate)), 5.0) << hole_pairs << " of " << holes;
 }
 
 // Holes at grazing incidence: a wall tilted away from the camera; the hole count over the pixels

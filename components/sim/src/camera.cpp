@@ -3,8 +3,14 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
+#include <limits>
 
 #include "sensor_detail.hpp"
+
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+#include <emmintrin.h>
+#endif
 
 namespace cornfusion::sim {
 
@@ -68,6 +74,72 @@ inline float value_noise(const std::array<int8_t, 256 * 256>& t, float x_m, floa
   return kScale * ((v00 * (1.0f - sx) + v10 * sx) * (1.0f - sy) + (v01 * (1.0f - sx) + v11 * sx) * sy);
 }
 
+constexpr float kFineCell = 1.0f / 0.015f, kCoarseCell = 1.0f / 0.08f;  // the soil texture's octaves [1/m]
+
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+/// value_noise() at four points (lanes of x_m, y_m): the same float operations lane by lane.
+inline __m128 value_noise4(const std::array<int8_t, 256 * 256>& t, __m128 x_m, __m128 y_m, float inv_cell, uint32_t salt) {
+  auto floor4 = [](__m128 x) {  // floor_to_int()
+    const __m128i i = _mm_cvttps_epi32(x);
+    return _mm_add_epi32(i, _mm_castps_si128(_mm_cmpgt_ps(_mm_cvtepi32_ps(i), x)));
+  };
+  const __m128 gx = _mm_mul_ps(x_m, _mm_set1_ps(inv_cell));
+  const __m128 gy = _mm_mul_ps(y_m, _mm_set1_ps(inv_cell));
+  const __m128i fxi = floor4(gx), fyi = floor4(gy);
+  const __m128i ix = _mm_add_epi32(fxi, _mm_set1_epi32(static_cast<int>(salt)));
+  const __m128i iy = _mm_add_epi32(fyi, _mm_set1_epi32(static_cast<int>(3u * salt)));
+  const __m128 tx = _mm_sub_ps(gx, _mm_cvtepi32_ps(fxi)), ty = _mm_sub_ps(gy, _mm_cvtepi32_ps(fyi));
+  const __m128i mask = _mm_set1_epi32(255), one = _mm_set1_epi32(1);
+  const __m128i a0 = _mm_and_si128(ix, mask), a1 = _mm_and_si128(_mm_add_epi32(ix, one), mask);
+  const __m128i b0 = _mm_slli_epi32(_mm_and_si128(iy, mask), 8);
+  const __m128i b1 = _mm_slli_epi32(_mm_and_si128(_mm_add_epi32(iy, one), mask), 8);
+  alignas(16) int32_t k[4][4];
+  _mm_store_si128(reinterpret_cast<__m128i*>(k[0]), _mm_or_si128(b0, a0));
+  _mm_store_si128(reinterpret_cast<__m128i*>(k[1]), _mm_or_si128(b0, a1));
+  _mm_store_si128(reinterpret_cast<__m128i*>(k[2]), _mm_or_si128(b1, a0));
+  _mm_store_si128(reinterpret_cast<__m128i*>(k[3]), _mm_or_si128(b1, a1));
+  auto fetch = [&](const int32_t* q) {  // four lattice values, converted to float in one step
+    auto at = [&](int l) { return static_cast<int>(t[static_cast<std::size_t>(q[l])]); };
+    return _mm_cvtepi32_ps(_mm_setr_epi32(at(0), at(1), at(2), at(3)));
+  };
+  const __m128 v00 = fetch(k[0]), v10 = fetch(k[1]), v01 = fetch(k[2]), v11 = fetch(k[3]);
+  const __m128 three = _mm_set1_ps(3.0f), two = _mm_set1_ps(2.0f), onef = _mm_set1_ps(1.0f);
+  const __m128 sx = _mm_mul_ps(_mm_mul_ps(tx, tx), _mm_sub_ps(three, _mm_mul_ps(two, tx)));
+  const __m128 sy = _mm_mul_ps(_mm_mul_ps(ty, ty), _mm_sub_ps(three, _mm_mul_ps(two, ty)));
+  const __m128 osx = _mm_sub_ps(onef, sx), osy = _mm_sub_ps(onef, sy);
+  const __m128 row0 = _mm_add_ps(_mm_mul_ps(v00, osx), _mm_mul_ps(v10, sx));
+  const __m128 row1 = _mm_add_ps(_mm_mul_ps(v01, osx), _mm_mul_ps(v11, sx));
+  return _mm_mul_ps(_mm_set1_ps(1.0f / 127.0f), _mm_add_ps(_mm_mul_ps(row0, osy), _mm_mul_ps(row1, sy)));
+}
+#endif
+
+/// Whether `h` is a hit on the soil (the class of neither a leaf nor a stalk).
+inline bool soil_hit(const RayHit& h) { return h.hit && h.object_class != kClassLeaf && h.object_class != kClassStalk; }
+
+/// The soil texture 0.6 n(1.5 cm cells) + 0.4 n(8 cm cells) (value_noise()) at the hits [0, n) of the rays from
+/// `origin` along `dirs` into texture[] (unspecified where a hit is not soil_hit()), four hits a step with SSE2.
+void soil_texture(const std::array<int8_t, 256 * 256>& lattice, const Eigen::Vector3f& origin, const Eigen::Vector3f* dirs,
+                  const RayHit* hits, std::size_t n, float* texture) {
+  std::size_t k = 0;
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+  for (; k + 4 <= n; k += 4) {
+    if (!(soil_hit(hits[k]) || soil_hit(hits[k + 1]) || soil_hit(hits[k + 2]) || soil_hit(hits[k + 3]))) continue;
+    const Eigen::Vector3f* d = dirs + k;
+    const RayHit* h = hits + k;
+    const __m128 t = _mm_setr_ps(h[0].distance_m, h[1].distance_m, h[2].distance_m, h[3].distance_m);
+    const __m128 x = _mm_add_ps(_mm_set1_ps(origin.x()), _mm_mul_ps(_mm_setr_ps(d[0].x(), d[1].x(), d[2].x(), d[3].x()), t));
+    const __m128 y = _mm_add_ps(_mm_set1_ps(origin.y()), _mm_mul_ps(_mm_setr_ps(d[0].y(), d[1].y(), d[2].y(), d[3].y()), t));
+    const __m128 fine = value_noise4(lattice, x, y, kFineCell, 17u), coarse = value_noise4(lattice, x, y, kCoarseCell, 91u);
+    _mm_storeu_ps(texture + k, _mm_add_ps(_mm_mul_ps(_mm_set1_ps(0.6f), fine), _mm_mul_ps(_mm_set1_ps(0.4f), coarse)));
+  }
+#endif
+  for (; k < n; ++k) {
+    if (!soil_hit(hits[k])) continue;
+    const Eigen::Vector3f p = origin + dirs[k] * hits[k].distance_m;
+    texture[k] = 0.6f * value_noise(lattice, p.x(), p.y(), kFineCell, 17u) + 0.4f * value_noise(lattice, p.x(), p.y(), kCoarseCell, 91u);
+  }
+}
+
 // Linear [0, 1] -> sRGB 8 bit, as a table of 4096 steps.
 const std::array<uint8_t, 4096>& srgb_table() {
   static const std::array<uint8_t, 4096> table = [] {
@@ -87,9 +159,9 @@ inline uint8_t srgb_index(const std::array<uint8_t, 4096>& table, float linear) 
   return table[static_cast<std::size_t>(static_cast<int>(c * 4095.0f + 0.5f))];
 }
 
-/// 8-bit value + fixed-point noise (1/256 DN), rounded half up and clamped to [0, 255].
-inline uint8_t add_noise(uint32_t value, int32_t noise_fp) {
-  const int32_t v = ((static_cast<int32_t>(value) << 8) + noise_fp + 128) >> 8;  // arithmetic shift: floor
+/// 8-bit value + noise in whole DN (RgbdCamera::color_noise_dn_), clamped to [0, 255].
+inline uint8_t add_noise(uint32_t value, int32_t noise_dn) {
+  const int32_t v = static_cast<int32_t>(value) + noise_dn;
   return static_cast<uint8_t>(std::min(std::max(v, 0), 255));
 }
 
@@ -198,12 +270,21 @@ RgbdCamera::RgbdCamera(const CameraParams& params) : params_(params) {
   pixel_cast_.resize(cast_pixel_.size());
   for (std::size_t k = 0; k < cast_pixel_.size(); ++k) pixel_cast_[cast_pixel_[k]] = static_cast<uint32_t>(k);
   const float* normal_table = detail::normal_quantile_table();
-  color_noise_fp_.resize(4096);
-  for (std::size_t k = 0; k < color_noise_fp_.size(); ++k)
-    color_noise_fp_[k] = static_cast<int32_t>(std::lround(256.0 * params_.color_noise_std * static_cast<double>(normal_table[k])));
+  // The noise in 1/256 DN, added to a value and rounded half up: value + floor((noise + 128) / 256).
+  color_noise_dn_.resize(4096);
+  for (std::size_t k = 0; k < color_noise_dn_.size(); ++k) {
+    const auto fp = static_cast<int32_t>(std::lround(256.0 * params_.color_noise_std * static_cast<double>(normal_table[k])));
+    color_noise_dn_[k] = (fp + 128) >> 8;  // arithmetic shift: floor
+  }
 }
 
 namespace {
+
+/// DepthRow's per-pixel buffers of one row: the edge inputs and the draws' bits.
+struct DepthRowBuffers {
+  std::vector<float> jump, next_to_nothing;  // next_to_nothing: all bits set or 0
+  std::vector<uint32_t> hole, edge, noise, fly;
+};
 
 /// Per-thread buffers of render(), kept from frame to frame (no allocation or page faults per frame).
 struct CameraScratch {
@@ -213,7 +294,10 @@ struct CameraScratch {
   std::vector<uint32_t> shadow_index;
   std::vector<uint8_t> blocked;
   std::vector<float> visibility, cos_incidence;
+  std::vector<float> soil_texture;  ///< per band pixel: soil_texture() where the hit is soil
   std::vector<float> z_measurable;  ///< true depth where measurable (in [min_z, max_z]), else -1
+  std::vector<float> z_padded;      ///< z_measurable with a border of NaN, one pixel wide
+  DepthRowBuffers depth_row;
   std::vector<float> depth_field;   ///< the correlated depth error's grid of unit normals
   std::vector<int32_t> field_col;   ///< per column: its cell of the grid
   std::vector<float> field_wx;      ///< per column: its bilinear weight towards the next cell
@@ -246,6 +330,181 @@ struct DepthSigma {
 };
 
 constexpr float kInv2To24 = 1.0f / 16777216.0f;
+
+/// The depth measurement of one image row, in three steps so that two of them run four pixels a step:
+/// (1) per pixel the edge effects' inputs from the four neighbours' true depths (the largest depth jump,
+/// whether one has no return); (2) in pixel order, one draw of the frame's engine per measurable pixel
+/// (bits 40..63 decide the hole, 16..39 the edge effect, 0..11 the noise) and a second one for a flying
+/// pixel (where between the two surfaces it lands) — the order of the draws fixes the outputs; (3) per
+/// pixel the measurement from the true depth, the draws and the correlated error. The vector and the
+/// scalar code do the same float operations, so they give the same depths.
+class DepthRow {
+ public:
+  explicit DepthRow(const DepthNoiseParams& d)
+      : sigma_(d),
+        p0_(static_cast<float>(d.dropout_base)),
+        p2_(static_cast<float>(d.dropout_per_m2)),
+        inv_cos_start_(static_cast<float>(1.0 / std::cos(detail::deg_to_rad(d.grazing_start_deg)))),
+        jump_abs_(static_cast<float>(d.edge_jump_abs_m)),
+        jump_rel_(static_cast<float>(d.edge_jump_rel)),
+        p_flying_(static_cast<float>(d.flying_pixel_probability)),
+        p_edge_dropout_(static_cast<float>(d.edge_dropout_probability)),
+        white_gain_(static_cast<float>(std::sqrt(1.0 - d.correlated_fraction))),
+        normal_(detail::normal_quantile_table()) {}
+
+  using Buffers = DepthRowBuffers;
+
+  /// The depths in mm (0: none) of the `width` pixels z[0 .. width): true depths, -1 where not
+  /// measurable; their neighbours at z[-1], z[+1], z[-stride], z[+stride] (NaN: no pixel there).
+  /// `field`: each pixel's correlated error (unit variance x gain, 0 without one).
+  void run(const float* z, std::size_t stride, const float* cos_incidence, const float* field, int width,
+           detail::FastRng& fast, Buffers& b, uint16_t* out) const {
+    const auto w = static_cast<std::size_t>(width);
+    for (auto* v : {&b.jump, &b.next_to_nothing}) v->resize(w);
+    for (auto* v : {&b.hole, &b.edge, &b.noise, &b.fly}) v->resize(w);
+    // (1) edges
+    std::size_t u = 0;
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+    for (; u + 4 <= w; u += 4) edges4(z + u, stride, b.jump.data() + u, b.next_to_nothing.data() + u);
+#endif
+    for (; u < w; ++u) edges1(z + u, stride, b.jump[u], b.next_to_nothing[u]);
+    // (2) the draws, in pixel order
+    for (u = 0; u < w; ++u) {
+      if (!(z[u] >= 0.0f)) continue;
+      const uint64_t r = fast();
+      b.hole[u] = static_cast<uint32_t>(r >> 40);
+      b.edge[u] = static_cast<uint32_t>((r >> 16) & 0xFFFFFFu);
+      b.noise[u] = static_cast<uint32_t>(r & 4095u);
+      if (b.jump[u] != 0.0f && static_cast<float>(b.edge[u]) * kInv2To24 < p_flying_) b.fly[u] = static_cast<uint32_t>(fast() >> 40);
+    }
+    // (3) the measurements
+    u = 0;
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+    for (; u + 4 <= w; u += 4) measure4(z + u, cos_incidence + u, field + u, b, u, out + u);
+#endif
+    for (; u < w; ++u) out[u] = measure1(z[u], cos_incidence[u], field[u], b, u);
+  }
+
+ private:
+  void edges1(const float* z, std::size_t stride, float& jump_out, float& nothing_out) const {
+    const float zc = *z;
+    float jump = 0.0f;
+    bool next_to_nothing = false;
+    const float threshold = jump_abs_ + jump_rel_ * zc;
+    for (const float zj : {z[-1], z[1], z[-static_cast<std::ptrdiff_t>(stride)], z[stride]}) {
+      const bool nothing = zj < 0.0f;
+      next_to_nothing = next_to_nothing || nothing;
+      const float d = zj - zc;
+      if (!nothing && std::fabs(d) > threshold && std::fabs(d) > std::fabs(jump)) jump = d;
+    }
+    jump_out = jump;
+    const uint32_t all = next_to_nothing ? 0xFFFFFFFFu : 0u;
+    std::memcpy(&nothing_out, &all, sizeof all);
+  }
+
+  uint16_t measure1(float z, float cos_incidence, float field, const Buffers& b, std::size_t u) const {
+    if (!(z >= 0.0f)) return 0;
+    const float p_range = std::min(p0_ + p2_ * z * z, 1.0f);
+    const float p_graze = std::min(std::max(1.0f - cos_incidence * inv_cos_start_, 0.0f), 1.0f);
+    const float p_hole = 1.0f - (1.0f - p_range) * (1.0f - p_graze);
+    bool valid = static_cast<float>(b.hole[u]) * kInv2To24 >= p_hole;
+    float z_meas = z;
+    const float u_edge = static_cast<float>(b.edge[u]) * kInv2To24;
+    const float jump = b.jump[u];
+    uint32_t nothing = 0;
+    std::memcpy(&nothing, &b.next_to_nothing[u], sizeof nothing);
+    if (jump != 0.0f) {
+      if (u_edge < p_flying_) z_meas += static_cast<float>(b.fly[u]) * kInv2To24 * jump;
+    } else if (nothing != 0 && u_edge < p_edge_dropout_) {
+      valid = false;
+    }
+    if (!valid) return 0;
+    const float e = white_gain_ * normal_[b.noise[u] & 4095u] + field;
+    z_meas += sigma_(z_meas) * e;
+    const float mm = z_meas * 1000.0f + 0.5f;
+    return mm >= 1.0f && mm < 65536.0f ? static_cast<uint16_t>(mm) : uint16_t{0};
+  }
+
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+  /// edges1() of z[0 .. 4).
+  void edges4(const float* z, std::size_t stride, float* jump_out, float* nothing_out) const {
+    const __m128 zc = _mm_loadu_ps(z);
+    const __m128 zero = _mm_setzero_ps(), abs_mask = _mm_castsi128_ps(_mm_set1_epi32(0x7FFFFFFF));
+    __m128 jump = zero, next_to_nothing = zero;
+    const __m128 threshold = _mm_add_ps(_mm_set1_ps(jump_abs_), _mm_mul_ps(_mm_set1_ps(jump_rel_), zc));
+    const auto s = static_cast<std::ptrdiff_t>(stride);
+    for (const float* q : {z - 1, z + 1, z - s, z + s}) {
+      const __m128 zj = _mm_loadu_ps(q);
+      const __m128 nothing = _mm_cmplt_ps(zj, zero);
+      next_to_nothing = _mm_or_ps(next_to_nothing, nothing);
+      const __m128 d = _mm_sub_ps(zj, zc);
+      const __m128 ad = _mm_and_ps(d, abs_mask);
+      const __m128 take =
+          _mm_andnot_ps(nothing, _mm_and_ps(_mm_cmpgt_ps(ad, threshold), _mm_cmpgt_ps(ad, _mm_and_ps(jump, abs_mask))));
+      jump = _mm_or_ps(_mm_and_ps(take, d), _mm_andnot_ps(take, jump));
+    }
+    _mm_storeu_ps(jump_out, jump);
+    _mm_storeu_ps(nothing_out, next_to_nothing);
+  }
+
+  /// measure1() of the pixels u .. u + 3, into out[0 .. 4).
+  void measure4(const float* z_ptr, const float* cos_incidence, const float* field, const Buffers& b, std::size_t u,
+                uint16_t* out) const {
+    const __m128 z = _mm_loadu_ps(z_ptr);
+    const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f), inv24 = _mm_set1_ps(kInv2To24);
+    const __m128 measurable = _mm_cmpge_ps(z, zero);
+    if (_mm_movemask_ps(measurable) == 0) {
+      _mm_storel_epi64(reinterpret_cast<__m128i*>(out), _mm_setzero_si128());
+      return;
+    }
+    auto bits = [&](const std::vector<uint32_t>& v) { return _mm_loadu_si128(reinterpret_cast<const __m128i*>(v.data() + u)); };
+    const __m128 p_range = _mm_min_ps(_mm_add_ps(_mm_set1_ps(p0_), _mm_mul_ps(_mm_mul_ps(_mm_set1_ps(p2_), z), z)), one);
+    const __m128 graze = _mm_sub_ps(one, _mm_mul_ps(_mm_loadu_ps(cos_incidence), _mm_set1_ps(inv_cos_start_)));
+    const __m128 p_graze = _mm_min_ps(_mm_max_ps(graze, zero), one);
+    const __m128 p_hole = _mm_sub_ps(one, _mm_mul_ps(_mm_sub_ps(one, p_range), _mm_sub_ps(one, p_graze)));
+    __m128 valid = _mm_cmpge_ps(_mm_mul_ps(_mm_cvtepi32_ps(bits(b.hole)), inv24), p_hole);
+    const __m128 u_edge = _mm_mul_ps(_mm_cvtepi32_ps(bits(b.edge)), inv24);
+    const __m128 jump = _mm_loadu_ps(b.jump.data() + u);
+    const __m128 next_to_nothing = _mm_loadu_ps(b.next_to_nothing.data() + u);
+    const __m128 edge = _mm_cmpneq_ps(jump, zero);
+    const __m128 flying = _mm_and_ps(edge, _mm_cmplt_ps(u_edge, _mm_set1_ps(p_flying_)));
+    const __m128 edge_hole =
+        _mm_andnot_ps(edge, _mm_and_ps(next_to_nothing, _mm_cmplt_ps(u_edge, _mm_set1_ps(p_edge_dropout_))));
+    valid = _mm_and_ps(_mm_andnot_ps(edge_hole, valid), measurable);
+    __m128 z_meas = z;
+    if (_mm_movemask_ps(flying) != 0) {
+      const __m128 t = _mm_mul_ps(_mm_mul_ps(_mm_cvtepi32_ps(bits(b.fly)), inv24), jump);
+      z_meas = _mm_add_ps(z_meas, _mm_and_ps(flying, t));
+    }
+    alignas(16) uint32_t k[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(k), _mm_and_si128(bits(b.noise), _mm_set1_epi32(4095)));
+    const __m128 normal = _mm_setr_ps(normal_[k[0]], normal_[k[1]], normal_[k[2]], normal_[k[3]]);
+    const __m128 e = _mm_add_ps(_mm_mul_ps(_mm_set1_ps(white_gain_), normal), _mm_loadu_ps(field));
+    z_meas = _mm_add_ps(z_meas, _mm_mul_ps(sigma4(z_meas), e));
+    const __m128 mm = _mm_add_ps(_mm_mul_ps(z_meas, _mm_set1_ps(1000.0f)), _mm_set1_ps(0.5f));
+    const __m128 keep = _mm_and_ps(valid, _mm_and_ps(_mm_cmpge_ps(mm, one), _mm_cmplt_ps(mm, _mm_set1_ps(65536.0f))));
+    // 0 .. 65535 in 32-bit lanes to 16 bits (SSE2 packs signed: shift to -32768 .. 32767 and back).
+    const __m128i mm_i = _mm_and_si128(_mm_castps_si128(keep), _mm_cvttps_epi32(mm));
+    const __m128i bias = _mm_set1_epi32(32768);
+    const __m128i packed = _mm_packs_epi32(_mm_sub_epi32(mm_i, bias), _mm_sub_epi32(mm_i, bias));
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(out), _mm_add_epi16(packed, _mm_set1_epi16(-32768)));
+  }
+
+  /// DepthSigma of each lane, the same operations.
+  __m128 sigma4(__m128 z) const {
+    const __m128 in = _mm_and_ps(_mm_cmpge_ps(z, _mm_set1_ps(sigma_.min_z)), _mm_cmple_ps(z, _mm_set1_ps(sigma_.max_z)));
+    const __m128 base = _mm_mul_ps(_mm_mul_ps(_mm_set1_ps(sigma_.k), z), z);
+    const __m128 near = _mm_cmplt_ps(z, _mm_set1_ps(sigma_.near_end));
+    const __m128 x = _mm_mul_ps(_mm_sub_ps(_mm_set1_ps(sigma_.near_end), z), _mm_set1_ps(sigma_.inv_band));
+    const __m128 grown = _mm_mul_ps(base, _mm_add_ps(_mm_set1_ps(1.0f), _mm_mul_ps(_mm_mul_ps(_mm_set1_ps(sigma_.gain), x), x)));
+    return _mm_and_ps(in, _mm_or_ps(_mm_and_ps(near, grown), _mm_andnot_ps(near, base)));
+  }
+#endif
+
+  DepthSigma sigma_;
+  float p0_, p2_, inv_cos_start_, jump_abs_, jump_rel_, p_flying_, p_edge_dropout_, white_gain_;
+  const float* normal_;
+};
 
 }  // namespace
 
@@ -291,7 +550,7 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
   const auto max_range = static_cast<float>(params_.max_ray_range_m);
   std::array<uint8_t, 3> sky_dn{};
   for (std::size_t c = 0; c < 3; ++c) sky_dn[c] = srgb_index(srgb, kSkyRadiance[c] * sky);
-  const int32_t* noise_fp = color_noise_fp_.data();
+  const int32_t* noise_dn = color_noise_dn_.data();
 
   // ---- the fast path: the whole view rasterised, shadows from the scene's shadow map
   const RasterCaster* raster_scene = params_.visibility == CameraVisibility::kRaster ||
@@ -320,9 +579,11 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
   buf.shadow_index.resize(band);
   buf.blocked.resize(band);
   buf.visibility.resize(band);
+  buf.soil_texture.resize(band);
   Eigen::Vector3f* dirs = buf.dirs.data();
   RayHit* hits = buf.hits.data();
   float* visibility = buf.visibility.data();
+  float* soil_tex = buf.soil_texture.data();
   float* cos_incidence = buf.cos_incidence.data();
   uint32_t last_id = 0;
   float last_id_var = static_cast<float>(detail::hash_u32(0)) * (2.0f / 4294967295.0f) - 1.0f;
@@ -361,6 +622,7 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
       }
       for (std::size_t k = 0; k < ns; ++k) visibility[buf.shadow_index[k]] = buf.blocked[k] != 0 ? 0.0f : 1.0f;
     }
+    if (tex > 0.0f) soil_texture(lattice, origin, dirs, hits, m, soil_tex);
 
     auto* id_row = f.instance_id.ptr<int32_t>(v0);
     auto* cls_row = f.object_class.ptr<uint8_t>(v0);
@@ -384,7 +646,7 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
         const Eigen::Vector3f& dir = dirs[k];
         const float z = h.distance_m * rays_optical_[i0 + j].z();
         z_row[j] = z;
-        z_measurable[i0 + j] = z > 0.0f && z >= min_z && z <= max_z ? z : -1.0f;
+        z_measurable[i0 + j] = (z > 0.0f) & (z >= min_z) & (z <= max_z) ? z : -1.0f;  // no branches
         id_row[j] = static_cast<int32_t>(h.instance_id);
         cls_row[j] = h.object_class;
         cos_incidence[i0 + j] = std::fabs(h.normal_world.dot(dir));
@@ -397,12 +659,7 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
           last_id_var = static_cast<float>(detail::hash_u32(h.instance_id)) * (2.0f / 4294967295.0f) - 1.0f;
         }
         float scale = 1.0f + (plant ? tint : 0.5f * tint) * last_id_var;
-        if (!plant && tex > 0.0f) {
-          const Eigen::Vector3f p = origin + dir * h.distance_m;
-          const float t = 0.6f * value_noise(lattice, p.x(), p.y(), 1.0f / 0.015f, 17u) +
-                          0.4f * value_noise(lattice, p.x(), p.y(), 1.0f / 0.08f, 91u);
-          scale *= 1.0f + tex * t;
-        }
+        if (!plant && tex > 0.0f) scale *= 1.0f + tex * soil_tex[k];
         const float cs = h.normal_world.dot(sun);
         float direct = 0.0f;
         if (cs > 0.0f) {
@@ -418,11 +675,11 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
       }
       uint8_t* px = rgb_row + 3 * j;
       if (cnoise > 0.0f) {
-        // Three table normals (12 bits each) from one draw, in 1/256 DN.
+        // Three table normals (12 bits each) from one draw, in DN.
         const uint64_t r = fast();
-        px[0] = add_noise(d0, noise_fp[r >> 52]);
-        px[1] = add_noise(d1, noise_fp[(r >> 40) & 4095u]);
-        px[2] = add_noise(d2, noise_fp[(r >> 28) & 4095u]);
+        px[0] = add_noise(d0, noise_dn[r >> 52]);
+        px[1] = add_noise(d1, noise_dn[(r >> 40) & 4095u]);
+        px[2] = add_noise(d2, noise_dn[(r >> 28) & 4095u]);
       } else {
         px[0] = static_cast<uint8_t>(d0);
         px[1] = static_cast<uint8_t>(d1);
@@ -431,21 +688,10 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
     }
   }
 
-  // ---- pass 2: depth (needs the neighbours' true depths for the edge effects). One draw per
-  // measurable pixel: bits 40..63 decide the dropout, 16..39 the edge effect, 0..11 the noise; a
-  // flying pixel takes a second draw for its depth.
-  const float* z_true = z_measurable;  // the true depth, -1 where not measurable
-  const auto inv_cos_start = static_cast<float>(1.0 / std::cos(detail::deg_to_rad(dp.grazing_start_deg)));
-  const auto p0 = static_cast<float>(dp.dropout_base);
-  const auto p2 = static_cast<float>(dp.dropout_per_m2);
-  const auto jump_abs = static_cast<float>(dp.edge_jump_abs_m);
-  const auto jump_rel = static_cast<float>(dp.edge_jump_rel);
-  const auto p_flying = static_cast<float>(dp.flying_pixel_probability);
-  const auto p_edge_dropout = static_cast<float>(dp.edge_dropout_probability);
-  const DepthSigma sigma_of_z(dp);
+  // ---- pass 2: depth (needs the neighbours' true depths for the edge effects), row by row (DepthRow).
+  const DepthRow depth_row(dp);
   // The correlated part of the error: unit normals on a grid of cells, interpolated bilinearly and divided by
   // the interpolation's standard deviation, so that every pixel's field value has unit variance.
-  const auto white_gain = static_cast<float>(std::sqrt(1.0 - dp.correlated_fraction));
   const auto field_gain = static_cast<float>(std::sqrt(dp.correlated_fraction));
   const int cell = dp.correlation_px;
   const int gw = W / cell + 2, gh = H / cell + 2;
@@ -460,7 +706,7 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
   buf.field_col.resize(Wz);
   buf.field_wx.resize(Wz);
   buf.field_row.resize(static_cast<std::size_t>(gw));
-  buf.field_px.resize(Wz);
+  buf.field_px.assign(Wz, 0.0f);
   int32_t* col_cell = buf.field_col.data();
   float* col_w = buf.field_wx.data();
   buf.field_norm.resize(Wz);
@@ -474,10 +720,21 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
   }
   float* blend = buf.field_row.data();
   float* field_px = buf.field_px.data();
-  auto* out = f.depth_mm.ptr<uint16_t>(0);
-  std::fill(out, out + n, uint16_t{0});
+  // The true depths with a border of NaN (no neighbour: neither a return nor a jump), so that every
+  // pixel looks at four neighbours.
+  const std::size_t Wp = Wz + 2;
+  buf.z_padded.resize(Wp * static_cast<std::size_t>(H + 2));
+  float* z_pad = buf.z_padded.data();
+  const float no_neighbour = std::numeric_limits<float>::quiet_NaN();
+  std::fill(z_pad, z_pad + Wp, no_neighbour);
+  std::fill(z_pad + Wp * static_cast<std::size_t>(H + 1), z_pad + Wp * static_cast<std::size_t>(H + 2), no_neighbour);
   for (int v = 0; v < H; ++v) {
-    const std::size_t row = static_cast<std::size_t>(v) * Wz;
+    float* row = z_pad + Wp * static_cast<std::size_t>(v + 1);
+    row[0] = row[Wz + 1] = no_neighbour;
+    std::copy(z_measurable + static_cast<std::size_t>(v) * Wz, z_measurable + static_cast<std::size_t>(v + 1) * Wz, row + 1);
+  }
+  auto* out = f.depth_mm.ptr<uint16_t>(0);
+  for (int v = 0; v < H; ++v) {
     if (field_gain > 0.0f) {
       const int gy = v / cell;
       const float fy = (static_cast<float>(v - gy * cell) + 0.5f) * inv_cell;
@@ -491,46 +748,9 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
         field_px[u] = col_norm[u] * ((1.0f - fx) * blend[gx] + fx * blend[gx + 1]);
       }
     }
-    for (int u = 0; u < W; ++u) {
-      const std::size_t i = row + static_cast<std::size_t>(u);
-      const float z = z_true[i];
-      if (z < 0.0f) continue;
-      const uint64_t r = fast();
-      const float p_range = std::min(p0 + p2 * z * z, 1.0f);
-      const float p_graze = std::clamp(1.0f - cos_incidence[i] * inv_cos_start, 0.0f, 1.0f);
-      const float p_hole = 1.0f - (1.0f - p_range) * (1.0f - p_graze);
-      bool valid = static_cast<float>(r >> 40) * kInv2To24 >= p_hole;
-      // Edges: the neighbour with the largest depth jump, and whether any neighbour has no return.
-      float jump = 0.0f;
-      bool next_to_nothing = false;
-      const float threshold = jump_abs + jump_rel * z;
-      auto look = [&](std::size_t j) {
-        const float zj = z_true[j];
-        if (zj < 0.0f) {
-          next_to_nothing = true;
-          return;
-        }
-        const float d = zj - z;
-        if (std::fabs(d) > threshold && std::fabs(d) > std::fabs(jump)) jump = d;
-      };
-      if (u > 0) look(i - 1);
-      if (u + 1 < W) look(i + 1);
-      if (v > 0) look(i - Wz);
-      if (v + 1 < H) look(i + Wz);
-      float z_meas = z;
-      const float u_edge = static_cast<float>((r >> 16) & 0xFFFFFFu) * kInv2To24;
-      if (jump != 0.0f) {
-        if (u_edge < p_flying) z_meas += static_cast<float>(fast() >> 40) * kInv2To24 * jump;
-      } else if (next_to_nothing) {
-        if (u_edge < p_edge_dropout) valid = false;
-      }
-      if (!valid) continue;
-      float e = white_gain * normal_table[r & 4095u];
-      if (field_gain > 0.0f) e += field_px[u];
-      z_meas += sigma_of_z(z_meas) * e;
-      const float mm = z_meas * 1000.0f + 0.5f;
-      if (mm >= 1.0f && mm < 65536.0f) out[i] = static_cast<uint16_t>(mm);
-    }
+    const std::size_t row = static_cast<std::size_t>(v) * Wz;
+    depth_row.run(z_pad + Wp * static_cast<std::size_t>(v + 1) + 1, Wp, cos_incidence + row, field_px, W, fast, buf.depth_row,
+                  out + row);
   }
   return f;
 }

@@ -603,13 +603,20 @@ bool TriangleRaster::render(const PinholeView& view, float max_range_m, uint32_t
   for (int v = 0; v < H; ++v) {
     const uint32_t* row = zk + static_cast<std::size_t>(v) * row_stride;
     uint32_t* out = keys + static_cast<std::size_t>(v) * static_cast<std::size_t>(W);
-    for (int g = 0; g < W; g += 4) {
-      const uint32_t* q = row + 2 * g;
-      for (int l = 0; l < 4 && g + l < W; ++l) {
-        float z;
-        std::memcpy(&z, q + l, sizeof z);
-        out[g + l] = z < min_iz ? kNoKey : q[4 + l];
-      }
+    int g = 0;
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+    const __m128 lo = _mm_set1_ps(min_iz);
+    const __m128i none = _mm_set1_epi32(static_cast<int>(kNoKey));
+    for (; g + 4 <= W; g += 4) {
+      const __m128i* q = reinterpret_cast<const __m128i*>(row + 2 * g);
+      const __m128i far = _mm_castps_si128(_mm_cmplt_ps(_mm_castsi128_ps(_mm_load_si128(q)), lo));
+      const __m128i key = _mm_or_si128(_mm_and_si128(far, none), _mm_andnot_si128(far, _mm_load_si128(q + 1)));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(out + g), key);
+    }
+#endif
+    for (; g < W; ++g) {
+      const uint32_t* q = row + 2 * (g & ~3) + (g & 3);
+      out[g] = load_z(row, g) < min_iz ? kNoKey : q[4];
     }
   }
   return true;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -16,6 +17,10 @@
 
 #include "cornfusion/sim/raster.hpp"
 #include "cornfusion/sim/shadow_map.hpp"
+
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+#include <xmmintrin.h>
+#endif
 
 namespace cornfusion::sim {
 namespace {
@@ -143,6 +148,10 @@ struct EmbreeScene::Impl {
     uint32_t instance_id = 0, plant_id = 0;
   };
   std::vector<KeyTriangle> key_triangles;
+  // resolve() reads a record's first 21 floats four at a time: v0, e1, e2, corner_normals, ng.
+  static_assert(offsetof(KeyTriangle, e1) == 12 && offsetof(KeyTriangle, corner_normals) == 36 &&
+                    offsetof(KeyTriangle, ng) == 72 && sizeof(KeyTriangle) >= 96,
+                "KeyTriangle's floats are not where resolve() loads them");
   Eigen::AlignedBox3f bounds;                        // of every mesh the scene has held
   // The sun shadow map (options.shadow_map.texel_m > 0), built on first use; shared so a query can
   // go on without the lock while another thread (re)builds it.
@@ -251,6 +260,168 @@ struct EmbreeScene::Impl {
     hit.object_class = 0;
     hit.plant_id = 0;
   }
+
+  static constexpr float kTol = 1e-3f;  ///< resolve()'s barycentric slack: the raster decided coverage, rounding differs
+
+  /// resolve() for one pixel `i`: its hit from key's record, or a miss, or i appended to `redo` (cast
+  /// it as a ray).
+  static void resolve_one(const Impl& s, const Eigen::Vector3f& origin, const Eigen::Vector3f& d, uint32_t key,
+                          float max_range_m, RayHit& hit, std::vector<uint32_t>& redo, std::size_t i) {
+    if (key == kMissKey) {
+      miss(max_range_m, hit);
+      return;
+    }
+    if (key >= s.key_triangles.size()) {
+      redo.push_back(static_cast<uint32_t>(i));
+      return;
+    }
+    const KeyTriangle& kt = s.key_triangles[key];
+    // Moeller-Trumbore; hit = (1 - u - v) v0 + u v1 + v v2 as Embree reports it.
+    const Eigen::Vector3f p = d.cross(kt.e2);
+    const float det = kt.e1.dot(p);
+    const Eigen::Vector3f tv = origin - kt.v0;
+    const Eigen::Vector3f q = tv.cross(kt.e1);
+    const float inv = 1.0f / det;
+    float u = tv.dot(p) * inv;
+    float v = d.dot(q) * inv;
+    const float t = kt.e2.dot(q) * inv;
+    if (!(t > 0.0f && u >= -kTol && v >= -kTol && u + v <= 1.0f + kTol)) {
+      redo.push_back(static_cast<uint32_t>(i));
+      return;
+    }
+    if (t > max_range_m) {
+      miss(max_range_m, hit);
+      return;
+    }
+    hit.hit = true;
+    hit.distance_m = t;
+    hit.instance_id = kt.instance_id;
+    hit.object_class = kt.object_class;
+    hit.plant_id = kt.plant_id;
+    // The geometric normal facing the ray (det = -d . (e1 x e2)), and the smooth one as finish() makes it.
+    const Eigen::Vector3f ng = det < 0.0f ? Eigen::Vector3f(-kt.ng) : kt.ng;
+    if (kt.smooth) {
+      u = std::clamp(u, 0.0f, 1.0f);
+      v = std::clamp(v, 0.0f, 1.0f - u);
+      const auto& c = kt.corner_normals;
+      Eigen::Vector3f ns = (1.0f - u - v) * c[0] + u * c[1] + v * c[2];
+      if (ns.dot(ng) < 0.0f) ns = -ns;
+      const float ls = ns.norm();
+      if (ls > 0.0f) {
+        ns /= ls;
+        if (ns.dot(d) < 0.0f) {
+          hit.normal_world = ns;
+          return;
+        }
+      }
+    }
+    hit.normal_world = kt.ng_valid ? ng : Eigen::Vector3f(-d);
+  }
+
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+  /// resolve() for the four pixels i .. i + 3 (origins, directions, keys, hits point to their first), all of
+  /// whose keys name a record: SSE2, the scalar code's float operations lane by lane (so the same hits); the
+  /// lanes it would send to rays or report as misses go through resolve_one().
+  /// (Inlined into resolve()'s loop: as a call it costs ~2 M instructions a frame.)
+  [[gnu::always_inline]] static void resolve_four(const Impl& s, const Eigen::Vector3f* origins,
+                                                  const Eigen::Vector3f* directions, const uint32_t* keys,
+                                                  float max_range_m, RayHit* hits, std::vector<uint32_t>& redo,
+                                                  std::size_t i) {
+    const KeyTriangle* kts = s.key_triangles.data();
+    // The records' first 21 floats (v0, e1, e2, the corner normals, ng), one register per float and lane.
+    __m128 f[24];
+    for (int b = 0; b < 6; ++b) {
+      const float* r0 = reinterpret_cast<const float*>(kts + keys[0]) + 4 * b;
+      const float* r1 = reinterpret_cast<const float*>(kts + keys[1]) + 4 * b;
+      const float* r2 = reinterpret_cast<const float*>(kts + keys[2]) + 4 * b;
+      const float* r3 = reinterpret_cast<const float*>(kts + keys[3]) + 4 * b;
+      __m128 a = _mm_loadu_ps(r0), c = _mm_loadu_ps(r1), d = _mm_loadu_ps(r2), e = _mm_loadu_ps(r3);
+      _MM_TRANSPOSE4_PS(a, c, d, e);
+      f[4 * b] = a;
+      f[4 * b + 1] = c;
+      f[4 * b + 2] = d;
+      f[4 * b + 3] = e;
+    }
+    const __m128 v0x = f[0], v0y = f[1], v0z = f[2], e1x = f[3], e1y = f[4], e1z = f[5], e2x = f[6], e2y = f[7],
+                 e2z = f[8];
+    const Eigen::Vector3f* dr = directions;
+    const Eigen::Vector3f* og = origins;
+    const __m128 dx = _mm_setr_ps(dr[0].x(), dr[1].x(), dr[2].x(), dr[3].x());
+    const __m128 dy = _mm_setr_ps(dr[0].y(), dr[1].y(), dr[2].y(), dr[3].y());
+    const __m128 dz = _mm_setr_ps(dr[0].z(), dr[1].z(), dr[2].z(), dr[3].z());
+    const __m128 ox = _mm_setr_ps(og[0].x(), og[1].x(), og[2].x(), og[3].x());
+    const __m128 oy = _mm_setr_ps(og[0].y(), og[1].y(), og[2].y(), og[3].y());
+    const __m128 oz = _mm_setr_ps(og[0].z(), og[1].z(), og[2].z(), og[3].z());
+    // Eigen's order: a.cross(b) = (ay bz - az by, az bx - ax bz, ax by - ay bx), a.dot(b) = ax bx + (ay by + az bz).
+    auto mul = [](__m128 a, __m128 b) { return _mm_mul_ps(a, b); };
+    auto dot = [&](__m128 ax, __m128 ay, __m128 az, __m128 bx, __m128 by, __m128 bz) {
+      return _mm_add_ps(mul(ax, bx), _mm_add_ps(mul(ay, by), mul(az, bz)));
+    };
+    const __m128 px = _mm_sub_ps(mul(dy, e2z), mul(dz, e2y));
+    const __m128 py = _mm_sub_ps(mul(dz, e2x), mul(dx, e2z));
+    const __m128 pz = _mm_sub_ps(mul(dx, e2y), mul(dy, e2x));
+    const __m128 det = dot(e1x, e1y, e1z, px, py, pz);
+    const __m128 tx = _mm_sub_ps(ox, v0x), ty = _mm_sub_ps(oy, v0y), tz = _mm_sub_ps(oz, v0z);
+    const __m128 qx = _mm_sub_ps(mul(ty, e1z), mul(tz, e1y));
+    const __m128 qy = _mm_sub_ps(mul(tz, e1x), mul(tx, e1z));
+    const __m128 qz = _mm_sub_ps(mul(tx, e1y), mul(ty, e1x));
+    const __m128 one = _mm_set1_ps(1.0f), zero = _mm_setzero_ps();
+    const __m128 inv = _mm_div_ps(one, det);
+    __m128 u = mul(dot(tx, ty, tz, px, py, pz), inv);
+    __m128 v = mul(dot(dx, dy, dz, qx, qy, qz), inv);
+    const __m128 t = mul(dot(e2x, e2y, e2z, qx, qy, qz), inv);
+    const __m128 tol = _mm_set1_ps(-kTol), upper = _mm_set1_ps(1.0f + kTol);
+    const __m128 inside = _mm_and_ps(_mm_and_ps(_mm_cmpgt_ps(t, zero), _mm_cmpge_ps(u, tol)),
+                                     _mm_and_ps(_mm_cmpge_ps(v, tol), _mm_cmple_ps(_mm_add_ps(u, v), upper)));
+    const int plain = _mm_movemask_ps(_mm_and_ps(inside, _mm_cmple_ps(t, _mm_set1_ps(max_range_m))));
+    // The geometric normal facing the ray; the smooth one from the clamped barycentrics.
+    const __m128 flip = _mm_and_ps(_mm_cmplt_ps(det, zero), _mm_set1_ps(-0.0f));
+    const __m128 gx = _mm_xor_ps(f[18], flip), gy = _mm_xor_ps(f[19], flip), gz = _mm_xor_ps(f[20], flip);
+    u = _mm_min_ps(_mm_max_ps(u, zero), one);
+    v = _mm_min_ps(_mm_max_ps(v, zero), _mm_sub_ps(one, u));
+    const __m128 w = _mm_sub_ps(_mm_sub_ps(one, u), v);
+    __m128 nx = _mm_add_ps(_mm_add_ps(mul(w, f[9]), mul(u, f[12])), mul(v, f[15]));
+    __m128 ny = _mm_add_ps(_mm_add_ps(mul(w, f[10]), mul(u, f[13])), mul(v, f[16]));
+    __m128 nz = _mm_add_ps(_mm_add_ps(mul(w, f[11]), mul(u, f[14])), mul(v, f[17]));
+    const __m128 back = _mm_and_ps(_mm_cmplt_ps(dot(nx, ny, nz, gx, gy, gz), zero), _mm_set1_ps(-0.0f));
+    nx = _mm_xor_ps(nx, back);
+    ny = _mm_xor_ps(ny, back);
+    nz = _mm_xor_ps(nz, back);
+    const __m128 len = _mm_sqrt_ps(dot(nx, ny, nz, nx, ny, nz));
+    const __m128 pos = _mm_cmpgt_ps(len, zero);
+    const __m128 safe = _mm_or_ps(_mm_and_ps(pos, len), _mm_andnot_ps(pos, one));
+    nx = _mm_div_ps(nx, safe);
+    ny = _mm_div_ps(ny, safe);
+    nz = _mm_div_ps(nz, safe);
+    const int smooth_ok = _mm_movemask_ps(_mm_and_ps(pos, _mm_cmplt_ps(dot(nx, ny, nz, dx, dy, dz), zero)));
+    alignas(16) float out[7][4];
+    _mm_store_ps(out[0], t);
+    _mm_store_ps(out[1], gx);
+    _mm_store_ps(out[2], gy);
+    _mm_store_ps(out[3], gz);
+    _mm_store_ps(out[4], nx);
+    _mm_store_ps(out[5], ny);
+    _mm_store_ps(out[6], nz);
+    for (std::size_t l = 0; l < 4; ++l) {
+      if ((plain >> l & 1) == 0) {
+        resolve_one(s, origins[l], directions[l], keys[l], max_range_m, hits[l], redo, i + l);
+        continue;
+      }
+      const KeyTriangle& kt = kts[keys[l]];
+      RayHit& hit = hits[l];
+      hit.hit = true;
+      hit.distance_m = out[0][l];
+      hit.instance_id = kt.instance_id;
+      hit.object_class = kt.object_class;
+      hit.plant_id = kt.plant_id;
+      if (kt.smooth && (smooth_ok >> l & 1) != 0) {
+        hit.normal_world = Eigen::Vector3f(out[4][l], out[5][l], out[6][l]);
+      } else {
+        hit.normal_world = kt.ng_valid ? Eigen::Vector3f(out[1][l], out[2][l], out[3][l]) : Eigen::Vector3f(-dr[l]);
+      }
+    }
+  }
+#endif
 
   // Fills `hit` from Embree's answer for one ray.
   void finish(unsigned geom_id, unsigned prim_id, float u, float v, float ng_x, float ng_y, float ng_z, float tfar,
@@ -566,66 +737,30 @@ void EmbreeScene::resolve(const Eigen::Vector3f* origins_world, const Eigen::Vec
   redo.clear();
   const std::size_t slots = s.key_triangles.size();
   const Impl::KeyTriangle* kts = s.key_triangles.data();
-  constexpr float kTol = 1e-3f;  // barycentric slack: the raster decided coverage, rounding differs
   constexpr std::size_t kAhead = 16;  // prefetch distance (the records of far triangles are cache misses)
-  for (std::size_t i = 0; i < n; ++i) {
-    if (i + kAhead < n && keys[i + kAhead] < slots) {
-      const char* ahead = reinterpret_cast<const char*>(kts + keys[i + kAhead]);
+  auto prefetch = [&](std::size_t i) {
+    if (i < n && keys[i] < slots) {
+      const char* ahead = reinterpret_cast<const char*>(kts + keys[i]);
       __builtin_prefetch(ahead);
       __builtin_prefetch(ahead + 64);
     }
-    const uint32_t key = keys[i];
-    RayHit& hit = hits[i];
-    if (key == kMissKey) {
-      Impl::miss(max_range_m, hit);
-      continue;
+  };
+  std::size_t i = 0;
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+  // Four pixels a step where all four name a record (resolve_four(): the same hits as resolve_one()).
+  for (; i + 4 <= n; i += 4) {
+    for (std::size_t l = 0; l < 4; ++l) prefetch(i + kAhead + l);
+    if (keys[i] < slots && keys[i + 1] < slots && keys[i + 2] < slots && keys[i + 3] < slots) {
+      Impl::resolve_four(s, origins_world + i, directions_world + i, keys + i, max_range_m, hits + i, redo, i);
+    } else {
+      for (std::size_t l = 0; l < 4; ++l) Impl::resolve_one(s, origins_world[i + l], directions_world[i + l], keys[i + l],
+                                                       max_range_m, hits[i + l], redo, i + l);
     }
-    if (key >= slots) {
-      redo.push_back(static_cast<uint32_t>(i));
-      continue;
-    }
-    const Impl::KeyTriangle& kt = kts[key];
-    const Eigen::Vector3f& d = directions_world[i];
-    // Moeller-Trumbore; hit = (1 - u - v) v0 + u v1 + v v2 as Embree reports it.
-    const Eigen::Vector3f p = d.cross(kt.e2);
-    const float det = kt.e1.dot(p);
-    const Eigen::Vector3f tv = origins_world[i] - kt.v0;
-    const Eigen::Vector3f q = tv.cross(kt.e1);
-    const float inv = 1.0f / det;
-    float u = tv.dot(p) * inv;
-    float v = d.dot(q) * inv;
-    const float t = kt.e2.dot(q) * inv;
-    if (!(t > 0.0f && u >= -kTol && v >= -kTol && u + v <= 1.0f + kTol)) {
-      redo.push_back(static_cast<uint32_t>(i));
-      continue;
-    }
-    if (t > max_range_m) {
-      Impl::miss(max_range_m, hit);
-      continue;
-    }
-    hit.hit = true;
-    hit.distance_m = t;
-    hit.instance_id = kt.instance_id;
-    hit.object_class = kt.object_class;
-    hit.plant_id = kt.plant_id;
-    // The geometric normal facing the ray (det = -d . (e1 x e2)), and the smooth one as finish() makes it.
-    const Eigen::Vector3f ng = det < 0.0f ? Eigen::Vector3f(-kt.ng) : kt.ng;
-    if (kt.smooth) {
-      u = std::clamp(u, 0.0f, 1.0f);
-      v = std::clamp(v, 0.0f, 1.0f - u);
-      const auto& c = kt.corner_normals;
-      Eigen::Vector3f ns = (1.0f - u - v) * c[0] + u * c[1] + v * c[2];
-      if (ns.dot(ng) < 0.0f) ns = -ns;
-      const float ls = ns.norm();
-      if (ls > 0.0f) {
-        ns /= ls;
-        if (ns.dot(d) < 0.0f) {
-          hit.normal_world = ns;
-          continue;
-        }
-      }
-    }
-    hit.normal_world = kt.ng_valid ? ng : Eigen::Vector3f(-d);
+  }
+#endif
+  for (; i < n; ++i) {
+    prefetch(i + kAhead);
+    Impl::resolve_one(s, origins_world[i], directions_world[i], keys[i], max_range_m, hits[i], redo, i);
   }
   if (redo.empty()) return;
   // The rest as rays, in batches.

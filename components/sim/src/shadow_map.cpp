@@ -13,6 +13,19 @@
 
 namespace cornfusion::sim {
 
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+namespace {
+/// The low 32 bits of each lane's product a * b (SSE2 has only the 32 x 32 -> 64 bit product of lanes
+/// 0 and 2).
+__m128i mullo_epi32(__m128i a, uint32_t b) {
+  const __m128i bb = _mm_set1_epi32(static_cast<int>(b));
+  const __m128i even = _mm_mul_epu32(a, bb);
+  const __m128i odd = _mm_mul_epu32(_mm_srli_epi64(a, 32), bb);
+  return _mm_unpacklo_epi32(_mm_shuffle_epi32(even, _MM_SHUFFLE(0, 0, 2, 0)), _mm_shuffle_epi32(odd, _MM_SHUFFLE(0, 0, 2, 0)));
+}
+}  // namespace
+#endif
+
 SunShadowMap::SunShadowMap(const RayCaster& scene, const Eigen::Vector3f& direction_world,
                            const Eigen::AlignedBox3f& bounds_world, const ShadowMapParams& params)
     : params_(params), bounds_(bounds_world) {
@@ -260,26 +273,29 @@ void SunShadowMap::query(const Eigen::Vector3f* origins_world, const Eigen::Vect
     const __m128 gb = _mm_mul_ps(_mm_xor_ps(dot(mx, my, mz, e2x, e2y, e2z), sign), inv_cm);
     const __m128 base =
         _mm_add_ps(_mm_add_ps(_mm_add_ps(so, bias), _mm_mul_ps(ga, _mm_sub_ps(fi0, fi))), _mm_mul_ps(gb, _mm_sub_ps(fj0, fj)));
-    alignas(16) int32_t iv[4], jv[4];
-    _mm_store_si128(reinterpret_cast<__m128i*>(iv), ii);
-    _mm_store_si128(reinterpret_cast<__m128i*>(jv), jj);
-    alignas(16) float h00[4], h10[4], h01[4], h11[4];
-    for (int l = 0; l < 4; ++l) {
-      if ((plain_lanes >> l & 1) == 0) {
-        h00[l] = h10[l] = h01[l] = h11[l] = 0.0f;
-        continue;
-      }
-      const std::size_t c0 = column_offset(iv[l]), c1 = column_offset(iv[l] + 1);
-      const std::size_t r0 = row_offset(jv[l]), r1 = row_offset(jv[l] + 1);
-      h00[l] = at(c0 + r0);
-      h10[l] = at(c1 + r0);
-      h01[l] = at(c0 + r1);
-      h11[l] = at(c1 + r1);
-    }
-    const __m128 b00 = _mm_cmpgt_ps(_mm_load_ps(h00), base);
-    const __m128 b10 = _mm_cmpgt_ps(_mm_load_ps(h10), _mm_add_ps(base, ga));
-    const __m128 b01 = _mm_cmpgt_ps(_mm_load_ps(h01), _mm_add_ps(base, gb));
-    const __m128 b11 = _mm_cmpgt_ps(_mm_load_ps(h11), _mm_add_ps(_mm_add_ps(base, ga), gb));
+    // The four texels' indices (column_offset() + row_offset(), in 32-bit lanes: the map has < 2^28
+    // texels), texel 0 in the lanes outside the interior.
+    const __m128i in = _mm_castps_si128(plain);
+    const __m128i i_in = _mm_and_si128(in, ii), j_in = _mm_and_si128(in, jj);
+    const __m128i three = _mm_set1_epi32(3), one_i = _mm_set1_epi32(1);
+    auto column = [&](__m128i c) { return _mm_add_epi32(_mm_slli_epi32(_mm_srli_epi32(c, 2), 4), _mm_and_si128(c, three)); };
+    auto row = [&](__m128i r) {
+      const __m128i blocks = mullo_epi32(_mm_srli_epi32(r, 2), static_cast<uint32_t>(bx_));
+      return _mm_add_epi32(_mm_slli_epi32(blocks, 4), _mm_slli_epi32(_mm_and_si128(r, three), 2));
+    };
+    const __m128i c0 = column(i_in), c1 = column(_mm_add_epi32(i_in, one_i));
+    const __m128i r0 = row(j_in), r1 = row(_mm_add_epi32(j_in, one_i));
+    alignas(16) int32_t t[4][4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(t[0]), _mm_add_epi32(c0, r0));
+    _mm_store_si128(reinterpret_cast<__m128i*>(t[1]), _mm_add_epi32(c1, r0));
+    _mm_store_si128(reinterpret_cast<__m128i*>(t[2]), _mm_add_epi32(c0, r1));
+    _mm_store_si128(reinterpret_cast<__m128i*>(t[3]), _mm_add_epi32(c1, r1));
+    const auto* texels = reinterpret_cast<const float*>(blocks_.data());  // Blocks of 16 floats: texel index k
+    auto fetch = [&](const int32_t* k) { return _mm_setr_ps(texels[k[0]], texels[k[1]], texels[k[2]], texels[k[3]]); };
+    const __m128 b00 = _mm_cmpgt_ps(fetch(t[0]), base);
+    const __m128 b10 = _mm_cmpgt_ps(fetch(t[1]), _mm_add_ps(base, ga));
+    const __m128 b01 = _mm_cmpgt_ps(fetch(t[2]), _mm_add_ps(base, gb));
+    const __m128 b11 = _mm_cmpgt_ps(fetch(t[3]), _mm_add_ps(_mm_add_ps(base, ga), gb));
     const __m128 all = _mm_and_ps(_mm_and_ps(b00, b10), _mm_and_ps(b01, b11));
     const __m128 none = _mm_andnot_ps(_mm_or_ps(_mm_or_ps(b00, b10), _mm_or_ps(b01, b11)), _mm_castsi128_ps(_mm_set1_epi32(-1)));
     const __m128 wi = _mm_sub_ps(fi, fi0), wj = _mm_sub_ps(fj, fj0);

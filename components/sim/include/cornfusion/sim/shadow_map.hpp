@@ -123,6 +123,7 @@ class SunShadowMap {
   struct alignas(64) Block {
     float s[16];
   };
+  static_assert(sizeof(Block) == 16 * sizeof(float), "the texels of consecutive blocks are one array (query())");
   std::vector<Block> blocks_;  ///< per texel (index()): d_ . (its line's first hit), -inf = none
 };
 
