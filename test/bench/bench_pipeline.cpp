@@ -10,7 +10,7 @@
 // Parameters: the simulator's, the segmenter's, the leaf stages', the screening's and FILL-DBSCAN's are read from
 // launch_yaml/eval/field_row.yaml by the launch loader, exactly as `corn eval field_row` reads them (so the
 // component libraries must be built); MotionFusion's and ObjectRanging's are launch_yaml/include/fusion.yaml's
-// (fusion_mode inverse_error, method ndt_lm, mode fused with the frame's weights, viewing_origin base_link,
+// (fusion_mode object_noise_model, method ndt_lm, mode fused with the frame's weights, viewing_origin base_link,
 // alpha 0.05 m, min_points 5; set below, that file needs the viz components).
 // Not timed: the simulator, the message conversions and the transport between the stages, and what a component
 // adds around its library call (stamp pairing, counters). OpenCV runs on one thread (cv::setNumThreads(1)).
@@ -187,7 +187,7 @@ int main(int argc, char** argv) {
       parameters_of(launch, "cornfusion::stalks::StalkClustering", "stalks"));
   // launch_yaml/include/fusion.yaml's MotionFusion and ObjectRanging.
   fusion::MotionFusionParams mfp = build_declared<fusion::MotionFusionParams>(nullptr);
-  mfp.mode = "inverse_error";
+  mfp.mode = "object_noise_model";
   mfp.method = "ndt_lm";
   ranging::RangingOptions ro;
   ro.alpha_radius_m = 0.05;

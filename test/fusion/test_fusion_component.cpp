@@ -390,6 +390,31 @@ TEST_F(MotionFusionComponentTest, EstimatesTheRigMotionWeighsTheObjectsAndPublis
   EXPECT_EQ(count("imu_missing"), 0u);
 }
 
+// object_noise_model through the component: both sensors weigh in on every frame with points, the first one
+// too (no registration needed), each object followed from frame to frame; its LiDAR sigma comes from the model
+// for its first history_min_frames - 1 frames, then from its disagreement with the depth camera.
+TEST_F(MotionFusionComponentTest, ObjectNoiseModelWeighsEveryFrameAndLearnsFromTheObjectsHistory) {
+  start({{"fusion_mode", std::string("object_noise_model")}});
+  for (int i = 0; i < 5; ++i) send(i);
+  wait_outputs(5);
+  for (std::size_t i = 0; i < 5; ++i) {
+    SCOPED_TRACE(i);
+    const auto m = motion(i);
+    EXPECT_EQ(m->fusion_mode(), "object_noise_model");
+    ASSERT_EQ(m->objects().size(), 4u);
+    for (const auto& o : m->objects()) {
+      EXPECT_EQ(o.fusion_case(), ow::CASE_BOTH);
+      EXPECT_GT(o.depth_weight(), 0.0);
+      EXPECT_GT(o.lidar_weight(), 0.0);
+      EXPECT_NEAR(o.lidar_weight() + o.depth_weight(), 1.0, 1e-12);
+    }
+  }
+  // 4 objects with LiDAR points in each of 5 frames: the model for frames 1-2, the history for frames 3-5.
+  EXPECT_EQ(count("objects_lidar_sigma_from_model"), 8u);
+  EXPECT_EQ(count("objects_lidar_sigma_from_history"), 12u);
+  EXPECT_EQ(count("frames_out"), 5u);
+}
+
 TEST_F(MotionFusionComponentTest, BadInputIsCountedAndEveryFrameStillGoesOut) {
   start({{"max_pending_frames", int64_t{1}}});
   send(0);

@@ -162,8 +162,8 @@ TEST(LidarObjectSigma, PerPointModelUntilEnoughHistoryThenTheDisagreementWithAFl
   EXPECT_NEAR(cf::lidar_object_sigma_m(s, 1.0, 16, 3, p), 0.005, 1e-15);
 }
 
-TEST(ObjectNoiseModelWeights, InverseVariancesOfTheObjectMeansTimesTheAgreement) {
-  const cf::FusionWeightsParams p = object_params();
+TEST(ObjectNoiseModelWeights, InverseVariancesOfTheObjectMeansTimesTheAgreementIfAsked) {
+  cf::FusionWeightsParams p = object_params();
   cf::SensorEvidence l, d;
   l.available = d.available = true;
   l.rotation_error_rad = d.rotation_error_rad = 0.0;
@@ -173,10 +173,13 @@ TEST(ObjectNoiseModelWeights, InverseVariancesOfTheObjectMeansTimesTheAgreement)
   EXPECT_NEAR(w.lidar, 0.2, 1e-12);  // 1/4 : 1/1
   EXPECT_NEAR(w.depth, 0.8, 1e-12);
   EXPECT_EQ(w.fusion_case, cf::FusionCase::kBoth);
-  // The LiDAR disagreeing with the gyro by one agreement scale halves its factor.
+  // The LiDAR disagreeing with the gyro by one agreement scale halves its factor, with object_noise_agreement.
   l.rotation_error_rad = p.agreement_scale_rad;
+  EXPECT_NEAR(cf::compute_fusion_weights(l, d, p).lidar, 0.2, 1e-12);
+  p.object_noise_agreement = true;
   w = cf::compute_fusion_weights(l, d, p);
   EXPECT_NEAR(w.lidar, 0.125 / (0.125 + 1.0), 1e-12);
+  p.object_noise_agreement = false;
   // Monotone: a larger LiDAR sigma never raises its weight.
   double last = 1.0;
   for (double s = 0.002; s < 0.1; s *= 1.5) {

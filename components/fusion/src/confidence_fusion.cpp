@@ -87,9 +87,10 @@ FusionWeights compute_fusion_weights(const SensorEvidence& lidar, const SensorEv
       sD = depth.object_sigma_m;
       sL = lidar.object_sigma_m;
     }
+    const bool use_agreement = params.mode == "noise_model" || params.object_noise_agreement;
     auto agreement = [&](double e) {
       const double r = e / params.agreement_scale_rad;
-      return 1.0 / (1.0 + r * r);
+      return use_agreement ? 1.0 / (1.0 + r * r) : 1.0;
     };
     const double vL = agreement(eL) / (sL * sL);
     const double vD = agreement(eD) / (sD * sD);

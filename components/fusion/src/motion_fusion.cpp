@@ -149,18 +149,23 @@ void FrameFusion::object_noise_weights(const FusionFrame& frame, const std::vect
     if (cD.allFinite() && cL.allFinite() && cD.norm() > 0.0) ob.delta_m = (cL - cD).dot(cD.normalized());
     if (cL.allFinite()) lidar_range[i] = std::max(1e-3, cL.norm());
   }
-  // Followed as if the rig stood between frames: at 0.1 m/s and 10 Hz it moves 1 cm, well inside the gate,
-  // whereas a registration that went wrong (rotation errors of 0.08 rad seen on lab frames) would move the
-  // tracks by more than the gate.
-  const std::vector<ObjectHistoryStats> stats = object_history_.update(observations, Eigen::Isometry3d::Identity());
+  // Followed with the gyro's rotation over the interval and no translation: at 0.1 m/s and 10 Hz the rig moves
+  // 1 cm a frame, well inside the gate, whereas a registration that went wrong (rotation errors of 0.08 rad seen
+  // on lab frames) would move the tracks by more than the gate. Without the gyro: as if the rig stood.
+  Eigen::Isometry3d T_track = Eigen::Isometry3d::Identity();
+  if (out.gyro && out.gyro->status == GyroStatus::kOk && frame.imu_extrinsics_known) {
+    T_track.linear() = out.q_imu_in_frame.toRotationMatrix();
+  }
+  const std::vector<ObjectHistoryStats> stats = object_history_.update(observations, T_track);
   out.objects.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
     ObjectWeightResult w;
     w.id = frame.objects[i].id;
     w.track = stats[i].track;
     w.history_frames = stats[i].frames;
-    // A sensor takes part wherever it has points of the object: its object sigma needs no registration. Its
-    // IMU agreement counts where its registration was compared with the gyro, else it is neutral (error 0).
+    // A sensor takes part wherever it has points of the object: its object sigma needs no registration. With
+    // object_noise_agreement the IMU agreements count where both registrations were compared with the gyro,
+    // else neither (error 0).
     SensorEvidence l, d;
     l.available = std::isfinite(lidar_range[i]);
     d.available = std::isfinite(observations[i].depth_sigma_m);

@@ -14,10 +14,10 @@
 //     sigma_D = depth_k_per_m z^2 (D435), sigma_L = lidar_sigma_near_m for z <= lidar_near_limit_m
 //     else lidar_sigma_far_m (TM16: +-5 cm in 0.2-0.5 m, +-2 cm beyond), each times the IMU
 //     agreement a = 1 / (1 + (e / agreement_scale_rad)^2): w_L = a_L/s_L^2 / (a_L/s_L^2 + a_D/s_D^2).
-//   "object_noise_model": the same with each sensor's sigma of its MEAN over the object
+//   "object_noise_model": inverse variances of each sensor's sigma of its MEAN over the object
 //     (SensorEvidence::object_sigma_m, object_noise.hpp): the depth camera's from its noise model with
 //     spatially correlated errors, the LiDAR's from its disagreement with the depth camera on the object
-//     over its last frames.
+//     over its last frames; times the IMU agreement factors only with object_noise_agreement.
 // Degenerate cases: both errors 0 (inverse_error, paper_literal): 0.5 / 0.5; one sensor unavailable
 // (missing, or its registration failed): the other gets 1; both unavailable: 0 / 0 and every fused
 // value NaN.
@@ -45,6 +45,7 @@ struct FusionWeightsParams {
   double agreement_scale_rad = 0.01;    ///< noise_model: error at which a sensor's weight factor halves [rad]
   double depth_correlated_fraction = 0.5;  ///< object_noise_model: share of the depth variance correlated in patches
   double depth_correlation_rad = 0.06;  ///< object_noise_model: angular size of such a patch [rad]
+  bool object_noise_agreement = false;  ///< object_noise_model: also scale by noise_model's IMU agreement factors
 
   template <typename B>
   static void describe(B& p) {
@@ -62,6 +63,8 @@ struct FusionWeightsParams {
             "object_noise_model: share of the depth error variance correlated over patches").range(0.0, 1.0);
     p.field("depth_correlation_rad", &P::depth_correlation_rad,
             "object_noise_model: angular size of a patch of correlated depth error [rad]").greater_than(0.0).max(3.2);
+    p.field("object_noise_agreement", &P::object_noise_agreement,
+            "object_noise_model: also scale the inverse variances by the sensors' IMU agreement (as noise_model)");
   }
 };
 

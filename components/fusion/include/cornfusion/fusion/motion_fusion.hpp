@@ -25,8 +25,8 @@
 //      LiDAR's range is taken from the same origin, a few cm off the LiDAR's own); object_noise_model
 //      (object_noise.hpp) uses each sensor's sigma of its mean over the object: the depth camera's from
 //      the object's (full, not downsampled) depth points, the LiDAR's from the object's disagreement with
-//      the depth camera over its last history_window_frames frames (objects followed by ObjectHistory as if
-//      the rig stood between frames, within history_gate_m; forgotten at a time reset). There a sensor takes
+//      the depth camera over its last history_window_frames frames (objects followed by ObjectHistory with the
+//      gyro's rotation over the interval and no translation, within history_gate_m; forgotten at a time reset). There a sensor takes
 //      part wherever it has points of the object (its sigma needs no registration), and the IMU agreement
 //      factors apply only when both sensors' registrations were compared with the gyro. The frame's own
 //      weights (step 6) use noise_model's per-point models (no history for a whole frame).
