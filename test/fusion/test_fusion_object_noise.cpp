@@ -26,8 +26,8 @@ cf::FusionWeightsParams object_params() {
   return p;
 }
 
-/// Points on the plane z = z0 whose viewing angles atan2(x, z), atan2(y, z) fill cells_x x cells_y cells of
-/// `cell` rad exactly (per_cell x per_cell points per cell, at the cells' interior).
+/// Points on the plane z = z0 whose normalised image coordinates x/z, y/z fill cells_x x cells_y cells of
+/// `cell` exactly (per_cell x per_cell points per cell, at the cells' interior).
 Points angular_grid(double z0, int cells_x, int cells_y, int per_cell, double cell) {
   Points out;
   for (int cx = 0; cx < cells_x; ++cx) {
@@ -35,7 +35,7 @@ Points angular_grid(double z0, int cells_x, int cells_y, int per_cell, double ce
       for (int i = 0; i < per_cell; ++i) {
         for (int j = 0; j < per_cell; ++j) {
           const double ax = (cx + (i + 0.5) / per_cell) * cell, ay = (cy + (j + 0.5) / per_cell) * cell;
-          out.emplace_back(z0 * std::tan(ax), z0 * std::tan(ay), z0);
+          out.emplace_back(z0 * ax, z0 * ay, z0);
         }
       }
     }

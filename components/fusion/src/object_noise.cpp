@@ -12,18 +12,22 @@ namespace cornfusion::fusion {
 double depth_object_sigma_m(const std::vector<Eigen::Vector3d>& depth_points, const FusionWeightsParams& params) {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   std::size_t n = 0;
-  // Patches of viewing direction: cells of depth_correlation_rad in the two angles about F's z axis.
+  // Patches of viewing direction: cells of depth_correlation_rad on the normalised image plane (x/z, y/z), where
+  // a camera's pixels — and so its patches of correlated stereo error — are even (the angle itself near the
+  // axis). A point not in front of F (z <= 0) counts towards the mean but not towards the patches.
   std::unordered_set<uint64_t> cells;
+  const double inv_cell = 1.0 / params.depth_correlation_rad;
   for (const auto& p : depth_points) {
     if (!p.allFinite()) continue;
     sum += p;
     ++n;
-    const double ax = std::atan2(p.x(), p.z()), ay = std::atan2(p.y(), p.z());
-    const auto ix = static_cast<int64_t>(std::floor(ax / params.depth_correlation_rad));
-    const auto iy = static_cast<int64_t>(std::floor(ay / params.depth_correlation_rad));
+    if (!(p.z() > 0.0)) continue;
+    const auto ix = static_cast<int64_t>(std::floor(p.x() / p.z() * inv_cell));
+    const auto iy = static_cast<int64_t>(std::floor(p.y() / p.z() * inv_cell));
     cells.insert((static_cast<uint64_t>(ix) << 32) ^ static_cast<uint64_t>(static_cast<uint32_t>(iy)));
   }
   if (n == 0) return kNaN;
+  if (cells.empty()) cells.insert(0);  // every point behind F's origin: one patch
   const double range = std::max(1e-3, (sum / static_cast<double>(n)).norm());
   const double sigma_point = params.depth_k_per_m * range * range;
   const double rho = params.depth_correlated_fraction;

@@ -7,7 +7,8 @@
 // (depth_correlation_rad: stereo matching errors come in patches, the "waviness" on a flat wall), so the
 // mean over n points covering N patches has
 //     sigma_D,obj^2 = (k z^2)^2 (rho / N + (1 - rho) / n),
-// N = the number of theta_c x theta_c cells of viewing direction (x/z, y/z angles in F) its points occupy.
+// N = the number of theta_c x theta_c cells of the normalised image plane (x/z, y/z in F, z the viewing axis)
+// its points occupy: pixels, and so patches of pixels, are even there.
 // LiDAR (lidar_object_sigma_m): its object error hardly averages over its points (a fixed bias per laser,
 // one to three scan lines across a leaf, where those lines cross the surface), and no per-point model knows
 // it. It is measured instead, from the object's disagreement with the depth camera on the same frames:
