@@ -321,9 +321,12 @@ TEST_F(BridgeTest, StalledClientDropsAndNeverStallsThePublisher) {
   EXPECT_EQ(counter(*bridge_, "messages_in") - in_before, static_cast<uint64_t>(n));  // every message handled
   EXPECT_TRUE(runtime::Container::wait_for([&] { return counter(*bridge_, "client_drops") > 0; }, 10s))
       << "the stalled client's frames were never dropped";
+  // A probe published before `both` held may still reach the healthy client after healthy_before was taken (one
+  // did on a loaded machine): the big messages are its last n frames, in publishing order.
+  ASSERT_TRUE(healthy.wait([&] { return healthy.frames_.size() >= healthy_before + static_cast<std::size_t>(n); }, 20s));
   const auto frames = healthy.frames();
   for (int i = 0; i < n; ++i) {
-    const auto& f = frames[healthy_before + static_cast<std::size_t>(i)];
+    const auto& f = frames[frames.size() - static_cast<std::size_t>(n) + static_cast<std::size_t>(i)];
     EXPECT_EQ(le32(f, 1), 2u);
     EXPECT_GT(f.size(), 13u + 256 * 1024) << "message " << i;  // the whole cloud
   }
