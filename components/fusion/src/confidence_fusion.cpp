@@ -62,6 +62,10 @@ void check_sigma(const SensorEvidence& s, const char* which) {
 
 }  // namespace
 
+double lidar_point_sigma_m(double range_m, const FusionWeightsParams& params) {
+  return range_m <= params.lidar_near_limit_m ? params.lidar_sigma_near_m : params.lidar_sigma_far_m;
+}
+
 FusionWeights compute_fusion_weights(const SensorEvidence& lidar, const SensorEvidence& depth,
                                      const FusionWeightsParams& params) {
   validate(params);
@@ -80,7 +84,7 @@ FusionWeights compute_fusion_weights(const SensorEvidence& lidar, const SensorEv
       check_range(lidar, "LiDAR");
       check_range(depth, "depth");
       sD = params.depth_k_per_m * depth.range_m * depth.range_m;
-      sL = lidar.range_m <= params.lidar_near_limit_m ? params.lidar_sigma_near_m : params.lidar_sigma_far_m;
+      sL = lidar_point_sigma_m(lidar.range_m, params);
     } else {
       check_sigma(lidar, "LiDAR");
       check_sigma(depth, "depth");

@@ -39,12 +39,22 @@ std::size_t append_finite(const Points& in, Points& out) {
   return skipped;
 }
 
+/// The mean of the finite points, or NaN for none.
+Eigen::Vector3d finite_centroid(const Points& points) {
+  Eigen::Vector3d s = Eigen::Vector3d::Zero();
+  std::size_t n = 0;
+  for (const auto& p : points) {
+    if (!p.allFinite()) continue;
+    s += p;
+    ++n;
+  }
+  return n == 0 ? Eigen::Vector3d::Constant(kNaN) : Eigen::Vector3d(s / static_cast<double>(n));
+}
+
 /// |mean of points|, or NaN for none (noise_model's range; a range of ~0 is raised to 1 mm).
 double centroid_range(const Points& points) {
-  if (points.empty()) return kNaN;
-  Eigen::Vector3d s = Eigen::Vector3d::Zero();
-  for (const auto& p : points) s += p;
-  return std::max(1e-3, (s / static_cast<double>(points.size())).norm());
+  const Eigen::Vector3d c = finite_centroid(points);
+  return c.allFinite() ? std::max(1e-3, c.norm()) : kNaN;
 }
 
 SensorEvidence evidence(const SensorMotionResult& sensor, const Points& points) {
@@ -98,17 +108,6 @@ ObjectHistoryParams history_params(const MotionFusionParams& p) {
   h.association_gate_m = p.history_gate_m;
   h.max_missed_frames = p.history_max_missed_frames;
   return h;
-}
-
-Eigen::Vector3d finite_centroid(const Points& points) {
-  Eigen::Vector3d s = Eigen::Vector3d::Zero();
-  std::size_t n = 0;
-  for (const auto& p : points) {
-    if (!p.allFinite()) continue;
-    s += p;
-    ++n;
-  }
-  return n == 0 ? Eigen::Vector3d::Constant(kNaN) : Eigen::Vector3d(s / static_cast<double>(n));
 }
 
 }  // namespace
@@ -244,8 +243,28 @@ FrameFusionResult FrameFusion::process(const FusionFrame& frame) {
   out.frame_weights = compute_fusion_weights(evidence(out.lidar, lidar_all), evidence(out.depth, depth_all), frame_params);
   out.lidar.weight = out.frame_weights.lidar;
   out.depth.weight = out.frame_weights.depth;
+  if (params_.mode == "object_noise_model") {
+    object_noise_weights(frame, lidar_per_object, out);
+  } else {
+    out.objects.reserve(frame.objects.size());
+    for (std::size_t i = 0; i < frame.objects.size(); ++i) {
+      ObjectWeightResult w;
+      w.id = frame.objects[i].id;
+      w.weights = compute_fusion_weights(evidence(out.lidar, lidar_per_object[i]),
+                                         evidence(out.depth, depth_per_object[i]), params_);
+      out.objects.push_back(w);
+    }
+  }
+  // Step 7: each object's share of the fused cloud.
+  for (std::size_t i = 0; i < frame.objects.size(); ++i) {
+    const WeightedCloud c = fuse_clouds(lidar_per_object[i], depth_per_object[i], out.objects[i].weights);
+    for (std::size_t k = 0; k < c.points.size(); ++k) {
+      out.fused_cloud.push_back(
+          {c.points[k], c.weights[k], static_cast<uint8_t>(k < c.num_lidar ? 0 : 1), out.objects[i].id});
+    }
+  }
 
-  // Step 6: the frame's motion (from the frame weights).
+  // Step 6: the frame's motion.
   const auto registered = [](const SensorMotionResult& s) {
     return (s.state == SensorState::kAvailable || s.state == SensorState::kNoGyro) && s.registration;
   };
@@ -261,27 +280,6 @@ FrameFusionResult FrameFusion::process(const FusionFrame& frame) {
   } else if (q_imu) {
     out.motion.linear() = q_imu->toRotationMatrix();
     out.motion_state = MotionState::kRotationOnly;
-  }
-
-  // Step 5 per object, and step 7: the object's share of the fused cloud.
-  if (params_.mode == "object_noise_model") {
-    object_noise_weights(frame, lidar_per_object, out);
-  } else {
-    out.objects.reserve(frame.objects.size());
-    for (std::size_t i = 0; i < frame.objects.size(); ++i) {
-      ObjectWeightResult w;
-      w.id = frame.objects[i].id;
-      w.weights = compute_fusion_weights(evidence(out.lidar, lidar_per_object[i]),
-                                         evidence(out.depth, depth_per_object[i]), params_);
-      out.objects.push_back(w);
-    }
-  }
-  for (std::size_t i = 0; i < frame.objects.size(); ++i) {
-    const WeightedCloud c = fuse_clouds(lidar_per_object[i], depth_per_object[i], out.objects[i].weights);
-    for (std::size_t k = 0; k < c.points.size(); ++k) {
-      out.fused_cloud.push_back(
-          {c.points[k], c.weights[k], static_cast<uint8_t>(k < c.num_lidar ? 0 : 1), out.objects[i].id});
-    }
   }
 
   previous_stamp_s_ = frame.stamp_s;

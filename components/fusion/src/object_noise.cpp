@@ -34,10 +34,6 @@ double depth_object_sigma_m(const std::vector<Eigen::Vector3d>& depth_points, co
   return sigma_point * std::sqrt(rho / static_cast<double>(cells.size()) + (1.0 - rho) / static_cast<double>(n));
 }
 
-double lidar_point_sigma_m(double range_m, const FusionWeightsParams& params) {
-  return range_m <= params.lidar_near_limit_m ? params.lidar_sigma_near_m : params.lidar_sigma_far_m;
-}
-
 double lidar_object_sigma_m(const ObjectHistoryStats& stats, double range_m, std::size_t num_lidar_points,
                             int min_frames, const FusionWeightsParams& params) {
   const double s = lidar_point_sigma_m(range_m, params);

@@ -99,6 +99,9 @@ double rotation_error_rad(const Eigen::Matrix3d& R_registration, const Eigen::Ma
 Eigen::Vector3d rotation_error_componentwise_rad(const Eigen::Matrix3d& R_registration,
                                                  const Eigen::Vector3d& phi_imu_componentwise_rad);
 
+/// The per-point LiDAR sigma at range_m (lidar_sigma_near_m / lidar_sigma_far_m by lidar_near_limit_m).
+double lidar_point_sigma_m(double range_m, const FusionWeightsParams& params);
+
 /// The weights for one frame / object (see the file comment).
 /// @throws std::invalid_argument as validate(), or for an available sensor with a negative or
 ///         non-finite error, or (noise_model) a range that is not finite and > 0, or

@@ -41,9 +41,6 @@ namespace cornfusion::fusion {
 /// Non-finite points are skipped. Uses depth_k_per_m, depth_correlated_fraction, depth_correlation_rad.
 double depth_object_sigma_m(const std::vector<Eigen::Vector3d>& depth_points, const FusionWeightsParams& params);
 
-/// The per-point LiDAR sigma at range_m (lidar_sigma_near_m / lidar_sigma_far_m by lidar_near_limit_m).
-double lidar_point_sigma_m(double range_m, const FusionWeightsParams& params);
-
 struct ObjectHistoryParams {
   int window_frames = 10;             ///< frames of an object's disagreement history used
   int min_frames = 3;                 ///< fewer frames: the LiDAR's per-point sigma
