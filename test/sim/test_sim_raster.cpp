@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -392,6 +393,75 @@ TEST(SimShadowMap, AgreesWithShadowRaysOnTheDefaultField) {
   EXPECT_EQ(shadow_agreement(default_scene(), view_of(cam, camera_pose(5.0)), other), 1.0);
 }
 
+/// The camera's shadow answers for a view's lit hits (RgbdCamera's path: sun_answers() where the scene
+/// knows the hit's triangle, occluded_parallel() for the rest) against shadow rays.
+struct SunAgreement {
+  std::size_t receivers = 0;   ///< hits that need a shadow answer
+  std::size_t known = 0;       ///< of them, answered by sun_answers() (lit or shadowed triangle)
+  std::size_t known_same = 0;  ///< of those, the same answer as the ray's
+  std::size_t same = 0;        ///< of all receivers, the same answer as the ray's
+};
+
+SunAgreement sun_agreement(const EmbreeScene& scene, const PinholeView& view, const Eigen::Vector3f& sun) {
+  std::vector<Eigen::Vector3f> o, d;
+  pixel_rays(view, &o, &d);
+  std::vector<uint32_t> keys(o.size());
+  EXPECT_TRUE(scene.rasterize(view, 50.0f, keys.data()));
+  std::vector<RayHit> hits(o.size());
+  scene.resolve(o.data(), d.data(), keys.data(), o.size(), 50.0f, hits.data());
+  std::vector<uint8_t> known(o.size());
+  scene.sun_answers(sun, keys.data(), hits.data(), o.size(), known.data());
+  std::vector<Eigen::Vector3f> so, normals;
+  std::vector<uint8_t> answer_known;
+  for (std::size_t i = 0; i < hits.size(); ++i) {
+    const RayHit& h = hits[i];
+    if (!h.hit) continue;
+    const float c = h.normal_world.dot(sun);
+    if (!(c > 0.0f || (c < 0.0f && h.object_class == 1))) continue;
+    const float side = c > 0.0f ? 1.0f : -1.0f;
+    const float eps = 2e-3f + 1e-4f * h.distance_m;
+    so.push_back(o[i] + d[i] * h.distance_m + h.normal_world * (side * eps) + sun * eps);
+    normals.push_back(h.normal_world * side);
+    answer_known.push_back(known[i]);
+  }
+  std::vector<uint8_t> by_map(so.size()), by_rays(so.size());
+  scene.occluded_parallel(sun, so.data(), normals.data(), so.size(), 1000.0f, by_map.data());
+  const std::vector<Eigen::Vector3f> dirs(so.size(), sun);
+  scene.occluded(so.data(), dirs.data(), so.size(), 1000.0f, by_rays.data());
+  SunAgreement r;
+  r.receivers = so.size();
+  for (std::size_t i = 0; i < so.size(); ++i) {
+    const bool is_known = answer_known[i] != RasterCaster::kSunAsk;
+    const uint8_t answer = is_known ? (answer_known[i] == RasterCaster::kSunShadowed ? 1 : 0) : by_map[i];
+    r.known += is_known;
+    r.known_same += is_known && answer == by_rays[i];
+    r.same += answer == by_rays[i];
+  }
+  return r;
+}
+
+TEST(SimShadowMap, TrianglesTheMapKnowsAgreeWithShadowRays) {
+  const Eigen::Vector3f sun = Illumination{}.sun_direction_world.normalized().cast<float>();
+  const RgbdCamera cam{CameraParams{}};
+  SunAgreement all;
+  for (double t : {0.0, 11.0, 21.0}) {
+    const SunAgreement a = sun_agreement(default_scene(), view_of(cam, camera_pose(t)), sun);
+    all.receivers += a.receivers;
+    all.known += a.known;
+    all.known_same += a.known_same;
+    all.same += a.same;
+  }
+  ASSERT_GT(all.receivers, 100000u);
+  const double known = static_cast<double>(all.known) / static_cast<double>(all.receivers);
+  const double known_same = static_cast<double>(all.known_same) / static_cast<double>(all.known);
+  const double same = static_cast<double>(all.same) / static_cast<double>(all.receivers);
+  std::printf("shadow answers: %zu receivers, %.1f %% from their triangle (agree with rays on %.3f %%), all %.3f %%\n",
+              all.receivers, 100.0 * known, 100.0 * known_same, 100.0 * same);
+  EXPECT_GE(known_same, 0.99);
+  EXPECT_GE(same, 0.99);
+  EXPECT_GE(known, 0.5);  // what the triangles save: most receivers need no shadow ray and no map query
+}
+
 /// The default field's bounding box and its meshes in a TriangleRaster (object k = mesh k).
 Eigen::AlignedBox3f field_box() {
   Eigen::AlignedBox3f box;
@@ -457,6 +527,93 @@ TEST(SimShadowMap, RasterisedMapHasTheRayCastFirstHits) {
   }
   // Measured: 711500 of 711506.
   EXPECT_GE(static_cast<double>(same), 0.9999 * static_cast<double>(rays));
+}
+
+/// A floor at z = 0 over [-1, 1]^2 in 2 cm cells (instance 1) and a 20 cm square plate at z = 0.3 over
+/// [0, 0.2] x [y0, y0 + 0.2] (instance 2, two triangles).
+std::vector<TriangleMesh> floor_and_plate(float y0) {
+  std::vector<Eigen::Vector3f> v;
+  std::vector<std::array<uint32_t, 3>> t;
+  constexpr int kN = 100;
+  for (int j = 0; j <= kN; ++j)
+    for (int i = 0; i <= kN; ++i) v.emplace_back(-1.0f + 0.02f * static_cast<float>(i), -1.0f + 0.02f * static_cast<float>(j), 0.0f);
+  for (int j = 0; j < kN; ++j) {
+    for (int i = 0; i < kN; ++i) {
+      const auto a = static_cast<uint32_t>(j * (kN + 1) + i);
+      t.push_back({a, a + 1, a + kN + 2});
+      t.push_back({a, a + kN + 2, a + kN + 1});
+    }
+  }
+  return {mesh_of(v, t, 1),
+          mesh_of({{0.0f, y0, 0.3f}, {0.2f, y0, 0.3f}, {0.2f, y0 + 0.2f, 0.3f}, {0.0f, y0 + 0.2f, 0.3f}}, {{0, 1, 2}, {0, 2, 3}}, 2)};
+}
+
+TEST(SimShadowMap, ATriangleIsShadowedUnderAnOccluderLitAwayFromItAndAskedAtItsEdge) {
+  const std::vector<TriangleMesh> meshes = floor_and_plate(0.0f);
+  TriangleRaster raster;
+  Eigen::AlignedBox3f box;
+  box.setEmpty();
+  for (uint32_t k = 0; k < meshes.size(); ++k) {
+    raster.set_object(k, meshes[k].vertices_world, meshes[k].triangles);
+    for (const auto& p : meshes[k].vertices_world) box.extend(p);
+  }
+  raster.commit();
+  // The sun at 45 deg from +x: the plate's shadow falls on [-0.3, -0.1] x [0, 0.2].
+  const SunShadowMap map(raster, Eigen::Vector3f(1.0f, 0.0f, 1.0f).normalized(), box);
+  using A = SunShadowMap::Answer;
+  auto floor_triangle = [&](float x, float y) {  // a 1 cm triangle on the floor at (x, y)
+    return map.triangle({x, y, 0.0f}, {x + 0.01f, y, 0.0f}, {x, y + 0.01f, 0.0f});
+  };
+  EXPECT_EQ(floor_triangle(-0.2f, 0.1f), A::kBlocked);   // in the middle of the shadow
+  EXPECT_EQ(floor_triangle(0.5f, 0.5f), A::kFree);       // far from it
+  EXPECT_EQ(floor_triangle(-0.105f, 0.1f), A::kUnknown); // across the shadow's edge at x = -0.1
+  EXPECT_EQ(floor_triangle(-0.2f, 0.195f), A::kUnknown); // across its edge at y = 0.2
+  EXPECT_EQ(floor_triangle(-0.2f, 0.202f), A::kUnknown); // 2 mm beside it: within the lines that decide
+  EXPECT_EQ(floor_triangle(-0.2f, 0.23f), A::kFree);     // 3 cm beside it
+  // The plate's own top (the first hit of its lines): lit.
+  EXPECT_EQ(map.triangle({0.05f, 0.05f, 0.3f}, {0.1f, 0.05f, 0.3f}, {0.05f, 0.1f, 0.3f}), A::kFree);
+  // Parallel to the sun (too oblique for the map), degenerate: asked.
+  EXPECT_EQ(map.triangle({0.5f, 0.5f, 0.0f}, {0.51f, 0.5f, 0.01f}, {0.5f, 0.51f, 0.0f}), A::kUnknown);
+  EXPECT_EQ(map.triangle({0.5f, 0.5f, 0.0f}, {0.51f, 0.5f, 0.0f}, {0.52f, 0.5f, 0.0f}), A::kUnknown);
+}
+
+TEST(SimShadowMap, SunAnswersFollowTheSceneAndAskWhereTheyCannotKnow) {
+  // A camera 1 m above the floor looking straight down at (-0.2, 0.1): the plate's shadow.
+  EmbreeScene scene(floor_and_plate(0.0f));
+  const Eigen::Vector3f sun = Eigen::Vector3f(1.0f, 0.0f, 1.0f).normalized();
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();  // optical z down
+  T.translation() = Eigen::Vector3d(-0.2, 0.1, 1.0);
+  const PinholeView view = small_view(T, 16, 12);
+  std::vector<Eigen::Vector3f> o, d;
+  pixel_rays(view, &o, &d);
+  const std::size_t centre = 6 * 16 + 8;
+  std::vector<uint32_t> keys(o.size());
+  std::vector<RayHit> hits(o.size());
+  std::vector<uint8_t> answers(o.size());
+  auto answer = [&]() {
+    EXPECT_TRUE(scene.rasterize(view, 50.0f, keys.data()));
+    scene.resolve(o.data(), d.data(), keys.data(), o.size(), 50.0f, hits.data());
+    scene.sun_answers(sun, keys.data(), hits.data(), o.size(), answers.data());
+    EXPECT_EQ(hits[centre].instance_id, 1u);
+    return answers[centre];
+  };
+  EXPECT_EQ(answer(), RasterCaster::kSunShadowed);
+  // The plate moves 1 m along y: the same floor is now in the sun.
+  scene.update_object(2, floor_and_plate(1.0f)[1]);
+  EXPECT_EQ(answer(), RasterCaster::kSunLit);
+  // Another direction than the map's, a hit that is not on its key's triangle: asked.
+  scene.sun_answers(Eigen::Vector3f::UnitZ(), keys.data(), hits.data(), o.size(), answers.data());
+  EXPECT_EQ(answers[centre], RasterCaster::kSunAsk);
+  hits[centre].instance_id = 2;
+  scene.sun_answers(sun, keys.data(), hits.data(), o.size(), answers.data());
+  EXPECT_EQ(answers[centre], RasterCaster::kSunAsk);
+  // Without a raster: always asked.
+  EmbreeSceneOptions no_raster;
+  no_raster.raster = false;
+  const EmbreeScene rays_only(floor_and_plate(0.0f), no_raster);
+  rays_only.sun_answers(sun, keys.data(), hits.data(), o.size(), answers.data());
+  EXPECT_TRUE(std::all_of(answers.begin(), answers.end(), [](uint8_t a) { return a == RasterCaster::kSunAsk; }));
 }
 
 TEST(SimShadowMap, BatchQueriesAnswerAsSingleOnes) {

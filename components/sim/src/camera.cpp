@@ -293,6 +293,7 @@ struct CameraScratch {
   std::vector<RayHit> hits;
   std::vector<uint32_t> shadow_index;
   std::vector<uint8_t> blocked;
+  std::vector<uint8_t> sun_known;  ///< RasterCaster::sun_answers() of a band
   std::vector<float> visibility, cos_incidence;
   std::vector<float> soil_texture;  ///< per band pixel: soil_texture() where the hit is soil
   std::vector<float> z_measurable;  ///< true depth where measurable (in [min_z, max_z]), else -1
@@ -578,6 +579,7 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
   buf.hits.resize(band);
   buf.shadow_index.resize(band);
   buf.blocked.resize(band);
+  buf.sun_known.resize(band);
   buf.visibility.resize(band);
   buf.soil_texture.resize(band);
   Eigen::Vector3f* dirs = buf.dirs.data();
@@ -603,12 +605,23 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
 
     std::fill(visibility, visibility + m, 1.0f);
     if (shadows) {
+      // With the raster and the map, most pixels lie on a triangle the map knows to be wholly lit or
+      // wholly in shadow (RasterCaster::sun_answers()); only the others get a shadow ray.
+      const uint8_t* sun_known = nullptr;
+      if (raster && use_map) {
+        raster_scene->sun_answers(sun, buf.keys.data() + i0, hits, m, buf.sun_known.data());
+        sun_known = buf.sun_known.data();
+      }
       std::size_t ns = 0;
       for (std::size_t j = 0; j < m; ++j) {
         const RayHit& h = hits[j];
         if (!h.hit) continue;
         const float c = h.normal_world.dot(sun);
         if (!(c > 0.0f || (c < 0.0f && h.object_class == kClassLeaf && transl > 0.0f))) continue;
+        if (sun_known != nullptr && sun_known[j] != RasterCaster::kSunAsk) {
+          visibility[j] = sun_known[j] == RasterCaster::kSunShadowed ? 0.0f : 1.0f;
+          continue;
+        }
         const float side = c > 0.0f ? 1.0f : -1.0f;
         const float eps = 2e-3f + 1e-4f * h.distance_m;
         buf.so[ns] = origin + dirs[j] * h.distance_m + h.normal_world * (side * eps) + sun * eps;

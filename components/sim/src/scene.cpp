@@ -158,6 +158,14 @@ struct EmbreeScene::Impl {
   mutable std::mutex map_mutex;
   mutable std::shared_ptr<SunShadowMap> map;
   mutable Eigen::Vector3f map_direction = Eigen::Vector3f::Zero();  // as asked (the map's key)
+  // SunShadowMap::triangle() per raster key (sun_answers(); kUnclassified until a pixel shows the key),
+  // for the map `classes_map` and the keys of commit_raster() number `classes_keys`; under map_mutex,
+  // reset when either changed.
+  static constexpr uint8_t kUnclassified = 0xFF;
+  uint64_t keys_generation = 0;
+  mutable std::vector<uint8_t> sun_classes;
+  mutable std::shared_ptr<const SunShadowMap> classes_map;  // (kept alive: compared by address)
+  mutable uint64_t classes_keys = 0;
 
   std::vector<RTCGeometry> handles;                  // index = geomID
   ~Impl() {
@@ -219,6 +227,7 @@ struct EmbreeScene::Impl {
   /// Commits the raster and rebuilds key_triangles to match its keys.
   void commit_raster() {
     raster.commit();
+    ++keys_generation;
     key_triangles.resize(raster.slot_count());
     for (std::size_t k = 0; k < key_triangles.size(); ++k) {
       const TriangleRaster::Slot slot = raster.slot(static_cast<uint32_t>(k));
@@ -249,6 +258,15 @@ struct EmbreeScene::Impl {
   std::shared_ptr<SunShadowMap> build_map(const RayCaster& self, const Eigen::Vector3f& direction) const {
     if (options.raster) return std::make_shared<SunShadowMap>(raster, direction, bounds, options.shadow_map);
     return std::make_shared<SunShadowMap>(self, direction, bounds, options.shadow_map);
+  }
+
+  /// RasterCaster::sun_answers() of key `k`: SunShadowMap::triangle() of its triangle.
+  uint8_t classify(const SunShadowMap& m, std::size_t k) const {
+    const KeyTriangle& t = key_triangles[k];
+    const SunShadowMap::Answer a = m.triangle(t.v0, t.v0 + t.e1, t.v0 + t.e2);
+    return a == SunShadowMap::Answer::kFree      ? RasterCaster::kSunLit
+           : a == SunShadowMap::Answer::kBlocked ? RasterCaster::kSunShadowed
+                                                 : RasterCaster::kSunAsk;
   }
 
   /// A miss as cast() reports it.
@@ -841,6 +859,44 @@ void EmbreeScene::occluded_parallel(const Eigen::Vector3f& direction_world, cons
     for (std::size_t k = 0; k < m; ++k) o[k] = origins_world[redo[r + k]];
     s.occlude(o, dir, m, max_range_m, b, false);
     for (std::size_t k = 0; k < m; ++k) blocked[redo[r + k]] = b[k];
+  }
+}
+
+void EmbreeScene::sun_answers(const Eigen::Vector3f& direction_world, const uint32_t* keys, const RayHit* hits,
+                              std::size_t n, uint8_t* answers) const {
+  if (n == 0) return;
+  const Impl& s = *impl_;
+  if (!(s.options.raster && s.options.shadow_map.texel_m > 0.0f && direction_world.allFinite() &&
+        direction_world.squaredNorm() > 0.0f && !s.bounds.isEmpty())) {
+    std::fill(answers, answers + n, kSunAsk);
+    return;
+  }
+  std::lock_guard<std::mutex> lock(s.map_mutex);
+  if (!s.map) {
+    s.map = s.build_map(*this, direction_world);
+    s.map_direction = direction_world;
+  }
+  if (s.map_direction != direction_world) {
+    std::fill(answers, answers + n, kSunAsk);
+    return;
+  }
+  if (s.classes_map != s.map || s.classes_keys != s.keys_generation) {
+    s.sun_classes.assign(s.key_triangles.size(), Impl::kUnclassified);
+    s.classes_map = s.map;
+    s.classes_keys = s.keys_generation;
+  }
+  uint8_t* c = s.sun_classes.data();
+  const std::size_t slots = s.sun_classes.size();
+  const Impl::KeyTriangle* kts = s.key_triangles.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    const uint32_t key = keys[i];
+    // A pixel resolve() cast as a ray may show another triangle than its key's: ask for it.
+    if (!(key < slots && hits[i].hit && hits[i].instance_id == kts[key].instance_id)) {
+      answers[i] = kSunAsk;
+      continue;
+    }
+    if (c[key] == Impl::kUnclassified) c[key] = s.classify(*s.map, key);
+    answers[i] = c[key];
   }
 }
 

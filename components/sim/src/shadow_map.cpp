@@ -222,6 +222,72 @@ SunShadowMap::Answer SunShadowMap::query(const Eigen::Vector3f& origin, const Ei
   return Answer::kUnknown;
 }
 
+SunShadowMap::Answer SunShadowMap::triangle(const Eigen::Vector3f& a, const Eigen::Vector3f& b,
+                                            const Eigen::Vector3f& c) const {
+  const Eigen::Vector3f n = (b - a).cross(c - a);
+  const float len = n.norm();
+  if (!(len > 0.0f) || !std::isfinite(len)) return Answer::kUnknown;
+  Eigen::Vector3f m = n / len;  // the receiving side: facing the direction
+  float cm = m.dot(d_);
+  if (cm < 0.0f) {
+    m = -m;
+    cm = -cm;
+  }
+  if (!(cm >= params_.min_receiver_cos)) return Answer::kUnknown;
+  // The corners in texel coordinates (line (i, j) at (i, j), as in query()) and along d.
+  const Eigen::Vector3f* p[3] = {&a, &b, &c};
+  float x[3], y[3];
+  for (int k = 0; k < 3; ++k) {
+    x[k] = (p[k]->dot(e1_) - a0_) * inv_texel_ - 0.5f;
+    y[k] = (p[k]->dot(e2_) - b0_) * inv_texel_ - 0.5f;
+  }
+  // The triangle's plane along d at line (i, j): s_a + ga (i - x_a) + gb (j - y_a).
+  const float inv_cm = params_.texel_m / cm;
+  const float ga = -m.dot(e1_) * inv_cm, gb = -m.dot(e2_) * inv_cm;
+  const float s_a = a.dot(d_);
+  const float lift = 1.0f + 1.0f / cm;  // a shadow ray lifted by eps (along the normal and d) is eps * this higher
+  const float free_above = params_.bias_m + params_.triangle_free_m * lift;
+  const float blocked_above = params_.bias_m + params_.triangle_blocked_m * lift;
+  // Every line within kReach texels (Chebyshev) of the triangle (ShadowMapParams): the triangle grown by
+  // a square of half-width kReach, i.e. each edge pushed out by kReach (|dx| + |dy|) and its box grown by
+  // kReach.
+  const float kReach = params_.triangle_reach_texels;
+  const float area2 = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
+  const float orient = area2 < 0.0f ? -1.0f : 1.0f;
+  float ex[3], ey[3], e0[3];  // inside: ex * i + ey * j + e0 >= 0
+  for (int k = 0; k < 3; ++k) {
+    const int l = (k + 1) % 3;
+    const float dx = x[l] - x[k], dy = y[l] - y[k];
+    ex[k] = -orient * dy;
+    ey[k] = orient * dx;
+    e0[k] = -(ex[k] * x[k] + ey[k] * y[k]) + kReach * (std::fabs(dx) + std::fabs(dy));
+  }
+  const float lo_x = std::min({x[0], x[1], x[2]}) - kReach, hi_x = std::max({x[0], x[1], x[2]}) + kReach;
+  const float lo_y = std::min({y[0], y[1], y[2]}) - kReach, hi_y = std::max({y[0], y[1], y[2]}) + kReach;
+  if (!(lo_x > -4.0f && lo_y > -4.0f && hi_x < static_cast<float>(nx_) + 4.0f && hi_y < static_cast<float>(ny_) + 4.0f))
+    return Answer::kUnknown;  // not finite, or beyond the rim
+  const int i_lo = static_cast<int>(std::ceil(lo_x)), i_hi = static_cast<int>(std::floor(hi_x));
+  const int j_lo = static_cast<int>(std::ceil(lo_y)), j_hi = static_cast<int>(std::floor(hi_y));
+  bool all_free = true, all_blocked = true;
+  for (int j = j_lo; j <= j_hi; ++j) {
+    const auto fj = static_cast<float>(j);
+    for (int i = i_lo; i <= i_hi; ++i) {
+      const auto fi = static_cast<float>(i);
+      if (ex[0] * fi + ey[0] * fj + e0[0] < 0.0f || ex[1] * fi + ey[1] * fj + e0[1] < 0.0f ||
+          ex[2] * fi + ey[2] * fj + e0[2] < 0.0f)
+        continue;
+      // Outside the grid a line misses the box: nothing on it.
+      const float h = i < 0 || j < 0 || i >= nx_ || j >= ny_ ? -std::numeric_limits<float>::infinity() : at(index(i, j));
+      const float plane = s_a + ga * (fi - x[0]) + gb * (fj - y[0]);
+      all_free = all_free && !(h > plane + free_above);
+      all_blocked = all_blocked && h > plane + blocked_above;
+      if (!all_free && !all_blocked) return Answer::kUnknown;
+    }
+  }
+  if (all_free) return Answer::kFree;  // (also where no line is near: a triangle smaller than the texels)
+  return Answer::kBlocked;
+}
+
 void SunShadowMap::query(const Eigen::Vector3f* origins_world, const Eigen::Vector3f* receiver_normals_world,
                          std::size_t n, float max_range_m, Answer* answers) const {
   std::size_t i = 0;

@@ -67,6 +67,19 @@ class RasterCaster {
   virtual void occluded_parallel(const Eigen::Vector3f& direction_world, const Eigen::Vector3f* origins_world,
                                  const Eigen::Vector3f* receiver_normals_world, std::size_t n, float max_range_m,
                                  uint8_t* blocked) const = 0;
+
+  /// What the shadow along `direction_world` (unit) is on the whole triangle each of n resolved pixels
+  /// shows, where the scene knows it without a point: answers[i] = kSunLit (every point of the triangle
+  /// lit), kSunShadowed (every point in shadow) or kSunAsk (ask occluded_parallel() for the point: a
+  /// shadow edge nearby, no such knowledge, or hits[i] is not on keys[i]'s triangle). Where it answers
+  /// lit or shadowed, occluded_parallel() for a shadow ray lifted off that triangle (by up to 4 mm, as
+  /// RgbdCamera does) would say the same, up to the shadow map's tolerances.
+  /// @pre keys and hits are rasterize()'s keys and resolve()'s hits of the same n pixels.
+  virtual void sun_answers(const Eigen::Vector3f& direction_world, const uint32_t* keys, const RayHit* hits,
+                           std::size_t n, uint8_t* answers) const = 0;
+  static constexpr uint8_t kSunLit = 0;
+  static constexpr uint8_t kSunShadowed = 1;
+  static constexpr uint8_t kSunAsk = 2;
 };
 
 }  // namespace cornfusion::sim

@@ -112,6 +112,13 @@ class EmbreeScene final : public RayCaster, public RasterCaster {
                          const Eigen::Vector3f* receiver_normals_world, std::size_t n, float max_range_m,
                          uint8_t* blocked) const override;
 
+  /// See RasterCaster::sun_answers(): per raster key, SunShadowMap::triangle() of the map along
+  /// `direction_world` (the one occluded_parallel() uses; built here if there is none yet), computed
+  /// for every key on the first call after the map or the raster changed (~0.1 s over the default
+  /// field); kSunAsk everywhere without a raster or a map for that direction.
+  void sun_answers(const Eigen::Vector3f& direction_world, const uint32_t* keys, const RayHit* hits, std::size_t n,
+                   uint8_t* answers) const override;
+
   /// (Re)builds the shadow map for `direction_world` now (~0.13 s over the default field at 4 mm).
   /// No-op if options.shadow_map.texel_m is 0.
   /// @throws std::invalid_argument if the direction is not finite and non-zero.

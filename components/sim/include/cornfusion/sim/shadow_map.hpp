@@ -40,6 +40,19 @@ struct ShadowMapParams {
   /// 1 - this blocked, in between unknown. 0 = every mixed neighbourhood is unknown (exact but for
   /// sub-texel occluders); 0.5 = never unknown (a plain, interpolated shadow map).
   float edge_margin = 0.25f;
+  /// triangle(): a triangle is lit everywhere where no line around it sees more than this * (1 + 1 /
+  /// cos(incidence)) above its plane (plus bias_m) [m] (about what a camera lifts its shadow rays by:
+  /// 2 mm * (1 + 1 / cos) and more with distance).
+  float triangle_free_m = 0.003f;
+  /// triangle(): shadowed everywhere where every line around it sees an occluder more than this * (1 +
+  /// 1 / cos(incidence)) above its plane (plus bias_m) [m].
+  float triangle_blocked_m = 0.004f;
+  /// triangle(): the lines within this many texels (Chebyshev) of the triangle decide (an occluder a
+  /// shadow ray from a point of the triangle meets lies on the lines within half a texel of the ray, and
+  /// the ray starts lifted off the surface by up to ~0.6 texel sideways). With these three defaults
+  /// over the default field (test_sim_raster, 3 views): half of the camera's shadow receivers lie on a
+  /// triangle the map answers whole, and those answers agree with shadow rays on 99.93 % (query(): 99.6).
+  float triangle_reach_texels = 1.2f;
 };
 
 /// Thread safety: the queries are const and may run concurrently; update() must run alone.
@@ -85,6 +98,15 @@ class SunShadowMap {
   /// max_range_m is assumed (unknown if the map reaches farther along the direction than that).
   Answer query(const Eigen::Vector3f& origin_world, const Eigen::Vector3f& receiver_normal_world,
                float max_range_m) const;
+
+  /// The answer for every point of triangle (a, b, c) at once, where the map can give one: kFree where
+  /// none of the lines within triangle_reach_texels of the triangle sees anything more than bias_m +
+  /// triangle_free_m (1 + 1 / cos) above the triangle's plane; kBlocked where all of them see something more than bias_m +
+  /// triangle_blocked_m (1 + 1 / cos) above it (cos = |n . d|, n the triangle's unit normal); kUnknown
+  /// otherwise (a shadow edge or the surface's own relief nearby), for a degenerate triangle and where
+  /// cos < min_receiver_cos: then ask query() per point. Shadow rays are assumed long enough to leave
+  /// the map's box. Cost: ~25 lines for a 1 cm triangle at 4 mm texels.
+  Answer triangle(const Eigen::Vector3f& a, const Eigen::Vector3f& b, const Eigen::Vector3f& c) const;
 
   /// query() for n origins at once (faster; the same answers). @pre the arrays point to n elements.
   void query(const Eigen::Vector3f* origins_world, const Eigen::Vector3f* receiver_normals_world, std::size_t n,
