@@ -531,6 +531,70 @@ TEST(SimCamera, SameSeedSameFrameDifferentSeedDifferentFrame) {
   EXPECT_EQ(cv::norm(a.depth_mm, d.depth_mm, cv::NORM_INF), 0.0);
 }
 
+// Colour noise: on a flat, untextured wall (one value per channel everywhere, far from 0 and 255, so no
+// clamping) the noisy frame minus the noise-free one is the noise: per channel zero mean and std
+// color_noise_std (whole DN: the rounding adds 1/12 DN^2), uncorrelated between the channels of a pixel,
+// horizontal and vertical neighbours and two frames.
+TEST(SimColor, NoiseHasTheModelStdAndIndependentDraws) {
+  cs::CameraParams p = quiet_camera();
+  p.soil_texture_contrast = 0.0;
+  p.color_noise_std = 2.0;
+  const cs::RgbdCamera noisy(p);
+  p.color_noise_std = 0.0;
+  const cs::RgbdCamera clean(p);
+  std::mt19937_64 rng(4), rng_clean(4);
+  const cs::RgbdFrame a = noisy.render(wall_at(1.0), Eigen::Isometry3d::Identity(), no_shadows(), rng);
+  const cs::RgbdFrame b = noisy.render(wall_at(1.0), Eigen::Isometry3d::Identity(), no_shadows(), rng);
+  const cs::RgbdFrame ref = clean.render(wall_at(1.0), Eigen::Isometry3d::Identity(), no_shadows(), rng_clean);
+  auto noise = [&](const cs::RgbdFrame& f, int v, int u, int c) {
+    return static_cast<double>(f.rgb8.at<cv::Vec3b>(v, u)[c]) - static_cast<double>(ref.rgb8.at<cv::Vec3b>(v, u)[c]);
+  };
+  for (int c = 0; c < 3; ++c) {
+    const int value = ref.rgb8.at<cv::Vec3b>(240, 320)[c];
+    ASSERT_GT(value, 20) << "channel " << c;
+    ASSERT_LT(value, 235) << "channel " << c;
+  }
+  struct Pairs {  // Pearson correlation
+    double n = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0;
+    void add(double x, double y) {
+      n += 1.0;
+      sx += x;
+      sy += y;
+      sxx += x * x;
+      syy += y * y;
+      sxy += x * y;
+    }
+    double rho() const {
+      const double cxy = sxy / n - sx / n * sy / n, cxx = sxx / n - sx / n * sx / n, cyy = syy / n - sy / n * sy / n;
+      return cxy / std::sqrt(cxx * cyy);
+    }
+  };
+  std::vector<Pairs> checks(7);  // R-G, R-B, G-B of a pixel; R right, B right, R below; R in the next frame
+  std::vector<double> all;
+  for (int v = 0; v + 1 < a.rgb8.rows; ++v) {
+    for (int u = 0; u + 1 < a.rgb8.cols; ++u) {
+      const double r = noise(a, v, u, 0), g = noise(a, v, u, 1), bl = noise(a, v, u, 2);
+      for (const double x : {r, g, bl}) all.push_back(x);
+      checks[0].add(r, g);
+      checks[1].add(r, bl);
+      checks[2].add(g, bl);
+      checks[3].add(r, noise(a, v, u + 1, 0));
+      checks[4].add(bl, noise(a, v, u + 1, 2));
+      checks[5].add(r, noise(a, v + 1, u, 0));
+      checks[6].add(r, noise(b, v, u, 0));
+    }
+  }
+  const Moments m = moments(all);
+  EXPECT_NEAR(m.mean, 0.0, 5.0 * m.se_mean() + 0.01);  // + the half-up rounding's bias bound
+  // 5 standard errors of the std (~0.007 DN here) + 0.01 DN for the table's 4096 quantiles and their
+  // tails cut at 3.7 sigma (the 1/12 is exact only for a continuous distribution).
+  EXPECT_NEAR(m.std(), std::sqrt(4.0 + 1.0 / 12.0), 5.0 * m.se_std() + 0.01);
+  // 5 standard errors of a correlation estimate (1 / sqrt(n)) over ~305k pairs: 0.009.
+  for (std::size_t k = 0; k < checks.size(); ++k) {
+    EXPECT_LT(std::fabs(checks[k].rho()), 5.0 / std::sqrt(checks[k].n)) << "check " << k;
+  }
+}
+
 // ================================================================================================
 // LiDAR
 // ================================================================================================

@@ -182,7 +182,7 @@ class RgbdCamera {
   /// cast_pixel_[k] is the pixel (row-major index) of the k-th ray cast; pixel_cast_ is the inverse.
   std::vector<uint32_t> cast_pixel_;
   std::vector<uint32_t> pixel_cast_;
-  std::vector<int32_t> color_noise_dn_;  ///< color_noise_std x the 4096 normal quantiles, rounded to DN (half up)
+  std::vector<int16_t> color_noise_dn_;  ///< color_noise_std x the 4096 normal quantiles, rounded to DN (half up), clamped to +-255
 };
 
 /// Convenience: RgbdCamera(params).render(...).
