@@ -100,11 +100,13 @@ void SunShadowMap::raster_rect(const TriangleRaster& raster, int i0, int i1, int
     const int je = std::min(j1, jb + kStrip);
     if (!raster.render_parallel(grid, i0, i1, jb, je, heights.data()))
       throw std::invalid_argument("SunShadowMap: the raster has uncommitted changes");
+    const float none = -std::numeric_limits<float>::infinity();
     for (int j = jb; j < je; ++j) {
-      const std::size_t row = static_cast<std::size_t>(j - jb) * w;
+      const float* src = heights.data() + static_cast<std::size_t>(j - jb) * w - i0;  // src[i]: line (i, j)
+      float* texels = reinterpret_cast<float*>(blocks_.data()) + row_offset(j);  // + column_offset(i) (as query())
       for (int i = i0; i < i1; ++i) {
-        const float s = heights[row + static_cast<std::size_t>(i - i0)];
-        at(index(i, j)) = s > s_end && s < s_top_ ? s : -std::numeric_limits<float>::infinity();
+        const float s = src[i];
+        texels[column_offset(i)] = s > s_end && s < s_top_ ? s : none;
       }
     }
   }
