@@ -24,6 +24,8 @@ constexpr double kOriginClearance = 1e-3;  // a crossing triangle closer than th
 constexpr int kTileShift = 2;            // coarse depth tiles of 4 x 4 pixels
 constexpr int kTile = 1 << kTileShift;
 constexpr float kBoxTolerancePx = 0.01f;  // pixel boxes grow by this (the edge functions decide)
+// Per-tile flags of 1 .. 4 tiles as one word (tile rows are padded by 3): any byte order.
+alignas(4) constexpr uint8_t kTileFlags[4][4] = {{1, 0, 0, 0}, {1, 1, 0, 0}, {1, 1, 1, 0}, {1, 1, 1, 1}};
 
 /// Squared distance from the origin to triangle (a, b, c) (Ericson, Real-Time Collision Detection 5.1.5).
 double origin_distance_sq(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
@@ -60,21 +62,30 @@ inline int32_t floor_small(float x) {
 struct CamVertices {
   std::vector<float> x, y, z, iz, u, v;
   std::vector<int32_t> u_lo, u_hi, v_lo, v_hi;
+  // With SSE2 also the bounds packed per vertex as int16 (u_lo, v_lo, -u_hi, -v_hi), saturated: a
+  // triangle's box is the lane-wise least of its corners' (valid for views below kBox16Max pixels).
+  std::vector<int16_t> box;
   void resize(std::size_t n) {
     for (auto* a : {&x, &y, &z, &iz, &u, &v}) a->resize(n);
     for (auto* a : {&u_lo, &u_hi, &v_lo, &v_hi}) a->resize(n);
+    box.resize(4 * n);
   }
 };
+constexpr int kBox16Max = 30000;  // the int16 bounds hold [-2, W + 2] below this width and height
 
-/// Per-thread scratch buffers of render(). Rows of the pixel buffers are padded to a multiple of 4.
+/// Per-thread scratch buffers of render().
 struct Scratch {
-  // Per pixel 1 / z (0 = nothing yet; float bits) and key, interleaved by groups of 4 pixels:
-  // [z z z z k k k k] (one cache line fetch for both).
-  std::vector<uint32_t> zk;
-  std::vector<float> tile_far;   // per tile: a lower bound of its pixels' 1 / z (exact where !tile_dirty)
+  // Per pixel 1 / z (0 = nothing yet) and key, rows padded to a multiple of 4 and by at least 3
+  // pixels (4 pixels from any u load at once).
+  std::vector<float> zbuf;
+  std::vector<uint32_t> kbuf;
+  // Per tile a lower bound of its pixels' 1 / z, exact where !tile_dirty (a triangle wrote there since
+  // it was computed). Rows padded by 3 tiles so that 4 tiles load at once from any tile.
+  std::vector<float> tile_far;
   std::vector<uint8_t> tile_dirty;
   CamVertices cam;
   std::vector<float> xn, yn;
+  std::vector<std::array<float, 4>> chunk_px;  // per chunk: its box's pixel bounds (u_min, u_max, v_min, v_max)
   std::vector<std::pair<float, uint32_t>> order;
 };
 
@@ -89,60 +100,169 @@ inline int ceil_non_negative(float x) {
   return static_cast<float>(i) < x ? i + 1 : i;
 }
 
-inline float load_z(const uint32_t* row, int u) {
-  float z;
-  std::memcpy(&z, row + 2 * (u & ~3) + (u & 3), sizeof z);
-  return z;
+/// A triangle's edge functions f_k = e[k] . (x, y, 1) (inside: all >= 0) and its depth 1 / z =
+/// pz . (x, y, 1) over the normalised pixel coordinates (x, y) (see setup_triangle()).
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+struct TrianglePlanes {
+  __m128 e[3];  // lanes x, y, z (the 4th unused)
+  __m128 pz;
+};
+#else
+struct TrianglePlanes {
+  float e[3][3];
+  float pz[3];
+};
+#endif
+
+/// The planes of triangle (a, b, d) of the optical-frame vertices (X, Y, Z).
+/// Edge functions e_k(r) = (v_i x v_j) . r, signed so that inside is >= 0 for both windings. The
+/// cross products in double (then rounded): in float they cancel for far, small triangles (their
+/// edges would move by a few hundredths of a pixel); v_j x v_i is still exactly -(v_i x v_j).
+/// det(va, vb, vd) = n . va with n = (vb - va) x (vd - va): from the edges, not va . (vb x vd), which
+/// cancels badly for triangles seen nearly edge-on (silhouettes). 1 / z = n . r / det.
+/// @return false where det is 0 or not finite (nothing to draw).
+inline bool setup_triangle(const float* X, const float* Y, const float* Z, uint32_t a, uint32_t b, uint32_t d,
+                           TrianglePlanes& t) {
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+  // The SSE2 lanes do the same operations as the Eigen code below, in the same order (same bits).
+  struct Vertex {
+    __m128 f;                 // (x, y, z, 0) in float
+    __m128d xy, yz, zx, yx;  // in double, the pairs the cross products take
+  };
+  auto load = [&](uint32_t k) {
+    Vertex v;
+    const __m128 xy = _mm_unpacklo_ps(_mm_load_ss(X + k), _mm_load_ss(Y + k));  // (x, y, 0, 0)
+    const __m128 z = _mm_load_ss(Z + k);                                        // (z, 0, 0, 0)
+    v.f = _mm_movelh_ps(xy, z);
+    v.xy = _mm_cvtps_pd(xy);
+    const __m128d zd = _mm_cvtps_pd(z);  // (z, 0)
+    v.yz = _mm_shuffle_pd(v.xy, zd, 1);
+    v.zx = _mm_shuffle_pd(zd, v.xy, 0);
+    v.yx = _mm_shuffle_pd(v.xy, v.xy, 1);
+    return v;
+  };
+  // l x r = (l.y r.z - l.z r.y, l.z r.x - l.x r.z, l.x r.y - l.y r.x), in double, rounded to float.
+  auto cross = [](const Vertex& l, const Vertex& r) {
+    const __m128d xy = _mm_sub_pd(_mm_mul_pd(l.yz, r.zx), _mm_mul_pd(l.zx, r.yz));
+    const __m128d m = _mm_mul_pd(l.xy, r.yx);  // (l.x r.y, l.y r.x)
+    const __m128d z = _mm_sub_sd(m, _mm_unpackhi_pd(m, m));
+    return _mm_movelh_ps(_mm_cvtpd_ps(xy), _mm_cvtpd_ps(z));
+  };
+  // The same in float: lanes (y, z, x) and (z, x, y).
+  auto cross_f = [](__m128 l, __m128 r) {
+    const __m128 l_yzx = _mm_shuffle_ps(l, l, _MM_SHUFFLE(3, 0, 2, 1)), l_zxy = _mm_shuffle_ps(l, l, _MM_SHUFFLE(3, 1, 0, 2));
+    const __m128 r_yzx = _mm_shuffle_ps(r, r, _MM_SHUFFLE(3, 0, 2, 1)), r_zxy = _mm_shuffle_ps(r, r, _MM_SHUFFLE(3, 1, 0, 2));
+    return _mm_sub_ps(_mm_mul_ps(l_yzx, r_zxy), _mm_mul_ps(l_zxy, r_yzx));
+  };
+  const Vertex va = load(a), vb = load(b), vd = load(d);
+  const __m128 nrm = cross_f(_mm_sub_ps(vb.f, va.f), _mm_sub_ps(vd.f, va.f));
+  const __m128 prod = _mm_mul_ps(nrm, va.f);
+  const __m128 det4 = _mm_add_ss(_mm_add_ss(prod, _mm_shuffle_ps(prod, prod, 1)), _mm_movehl_ps(prod, prod));
+  const float det = _mm_cvtss_f32(det4);
+  if (!(det != 0.0f) || !std::isfinite(det)) return false;
+  // sign * c: the sign bit flipped where det < 0 (exact, as the product with -1 is).
+  const __m128 flip = _mm_and_ps(_mm_cmplt_ps(_mm_shuffle_ps(det4, det4, 0), _mm_setzero_ps()), _mm_set1_ps(-0.0f));
+  t.e[0] = _mm_xor_ps(cross(vb, vd), flip);  // opposite a
+  t.e[1] = _mm_xor_ps(cross(vd, va), flip);  // opposite b
+  t.e[2] = _mm_xor_ps(cross(va, vb), flip);  // opposite d
+  t.pz = _mm_div_ps(nrm, _mm_set1_ps(det));
+  return true;
+#else
+  const Eigen::Vector3f va(X[a], Y[a], Z[a]), vb(X[b], Y[b], Z[b]), vd(X[d], Y[d], Z[d]);
+  const Eigen::Vector3d da = va.cast<double>(), db = vb.cast<double>(), dd = vd.cast<double>();
+  const Eigen::Vector3f c0 = db.cross(dd).cast<float>();  // opposite a
+  const Eigen::Vector3f c1 = dd.cross(da).cast<float>();  // opposite b
+  const Eigen::Vector3f c2 = da.cross(db).cast<float>();  // opposite d
+  const Eigen::Vector3f nrm = (vb - va).cross(vd - va);
+  const float det = nrm.dot(va);
+  if (!(det != 0.0f) || !std::isfinite(det)) return false;
+  const float sign = det < 0.0f ? -1.0f : 1.0f;
+  for (int k = 0; k < 3; ++k) {
+    t.e[0][k] = sign * c0[k];
+    t.e[1][k] = sign * c1[k];
+    t.e[2][k] = sign * c2[k];
+  }
+  const Eigen::Vector3f p = nrm / det;  // 1 / z = p . r
+  for (int k = 0; k < 3; ++k) t.pz[k] = p[k];
+  return true;
+#endif
 }
 
 /// Tests the pixel centres of the box [u0, u1] x [v0, v1] against a triangle's edge functions
 /// f_k = e[k][0] * xn[u] + (e[k][1] * yn[v] + e[k][2]) (inside: all >= 0) and its depth
-/// 1/z = pz[0] * xn[u] + (pz[1] * yn[v] + pz[2]) (nearer: larger), and writes 1/z and `key` where it
-/// covers the centre and is nearer. Rows of `zk` are interleaved (Scratch::zk), `row_stride` apart.
+/// 1/z = pz[0] * xn[u] + (pz[1] * yn[v] + pz[2]) (nearer: larger), both from `t`, and writes 1/z and
+/// `key` where it covers the centre and is nearer (rows of zbuf and kbuf `row_stride` apart).
 /// @return whether it wrote anything.
-inline bool scan_triangle(const float* xn, const float* yn, uint32_t* zk, std::size_t row_stride, int u0, int u1,
-                          int v0, int v1, const float e[3][3], const float pz[3], uint32_t key) {
+inline bool scan_triangle(const float* xn, const float* yn, float* zbuf, uint32_t* kbuf, std::size_t row_stride,
+                          int u0, int u1, int v0, int v1, const TrianglePlanes& t, uint32_t key) {
 #if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
-  const int g0 = u0 & ~3, g1 = u1 & ~3;
-  const __m128 e0x = _mm_set1_ps(e[0][0]), e1x = _mm_set1_ps(e[1][0]), e2x = _mm_set1_ps(e[2][0]);
-  const __m128 e0y = _mm_set1_ps(e[0][1]), e1y = _mm_set1_ps(e[1][1]), e2y = _mm_set1_ps(e[2][1]);
-  const __m128 e0z = _mm_set1_ps(e[0][2]), e1z = _mm_set1_ps(e[1][2]), e2z = _mm_set1_ps(e[2][2]);
-  const __m128 zx = _mm_set1_ps(pz[0]), zy = _mm_set1_ps(pz[1]), zz = _mm_set1_ps(pz[2]);
+  const __m128 e0x = _mm_shuffle_ps(t.e[0], t.e[0], 0x00), e1x = _mm_shuffle_ps(t.e[1], t.e[1], 0x00);
+  const __m128 e0y = _mm_shuffle_ps(t.e[0], t.e[0], 0x55), e1y = _mm_shuffle_ps(t.e[1], t.e[1], 0x55);
+  const __m128 e0z = _mm_shuffle_ps(t.e[0], t.e[0], 0xaa), e1z = _mm_shuffle_ps(t.e[1], t.e[1], 0xaa);
+  const __m128 e2x = _mm_shuffle_ps(t.e[2], t.e[2], 0x00), e2y = _mm_shuffle_ps(t.e[2], t.e[2], 0x55);
+  const __m128 e2z = _mm_shuffle_ps(t.e[2], t.e[2], 0xaa);
+  const __m128 zx = _mm_shuffle_ps(t.pz, t.pz, 0x00), zy = _mm_shuffle_ps(t.pz, t.pz, 0x55);
+  const __m128 zz = _mm_shuffle_ps(t.pz, t.pz, 0xaa);
   const __m128 zero = _mm_setzero_ps();
   const __m128i kv = _mm_set1_epi32(static_cast<int>(key));
-  // Lanes of the first and the last group inside [u0, u1].
-  alignas(16) static constexpr int32_t kFrom[4][4] = {{-1, -1, -1, -1}, {0, -1, -1, -1}, {0, 0, -1, -1}, {0, 0, 0, -1}};
+  // Groups of 4 pixels from u0 on (unaligned: a box up to 4 wide is one group); lanes of the last
+  // inside [u0, u1].
   alignas(16) static constexpr int32_t kTo[4][4] = {{-1, 0, 0, 0}, {-1, -1, 0, 0}, {-1, -1, -1, 0}, {-1, -1, -1, -1}};
-  const __m128 from = _mm_load_ps(reinterpret_cast<const float*>(kFrom[u0 - g0]));
-  const __m128 to = _mm_load_ps(reinterpret_cast<const float*>(kTo[u1 - g1]));
-  const __m128 first = g0 == g1 ? _mm_and_ps(from, to) : from;
+  // Branch-free per group (which groups a thin triangle covers is unpredictable: skipping the loads
+  // and stores of uncovered groups saved ~3 M instructions per 640 x 480 frame, but cost time). The
+  // same arithmetic as the scalar code below.
   __m128 any = _mm_setzero_ps();
+  // Store: the new 1 / z and key where `in`, the old elsewhere.
+  auto write = [&](std::size_t q, __m128 in, __m128 iz, __m128 zold) {
+    _mm_storeu_ps(zbuf + q, _mm_or_ps(_mm_and_ps(in, iz), _mm_andnot_ps(in, zold)));
+    const __m128i m = _mm_castps_si128(in);
+    __m128i* kp = reinterpret_cast<__m128i*>(kbuf + q);
+    _mm_storeu_si128(kp, _mm_or_si128(_mm_and_si128(m, kv), _mm_andnot_si128(m, _mm_loadu_si128(kp))));
+  };
+  if (u1 - u0 < 4) {
+    // One group wide (most triangles): x and the lanes are the same on every row, so e * x is too.
+    const __m128 lanes = _mm_load_ps(reinterpret_cast<const float*>(kTo[u1 - u0]));
+    const __m128 x = _mm_loadu_ps(xn + u0);
+    const __m128 a0 = _mm_mul_ps(e0x, x), a1 = _mm_mul_ps(e1x, x), a2 = _mm_mul_ps(e2x, x), az = _mm_mul_ps(zx, x);
+    std::size_t q = static_cast<std::size_t>(v0) * row_stride + static_cast<std::size_t>(u0);
+    for (int v = v0; v <= v1; ++v, q += row_stride) {
+      const __m128 y = _mm_set1_ps(yn[v]);
+      const __m128 f0 = _mm_add_ps(a0, _mm_add_ps(_mm_mul_ps(e0y, y), e0z));
+      const __m128 f1 = _mm_add_ps(a1, _mm_add_ps(_mm_mul_ps(e1y, y), e1z));
+      const __m128 f2 = _mm_add_ps(a2, _mm_add_ps(_mm_mul_ps(e2y, y), e2z));
+      const __m128 cover = _mm_and_ps(_mm_and_ps(_mm_cmpge_ps(f0, zero), _mm_cmpge_ps(f1, zero)),
+                                      _mm_and_ps(_mm_cmpge_ps(f2, zero), lanes));
+      const __m128 iz = _mm_add_ps(az, _mm_add_ps(_mm_mul_ps(zy, y), zz));
+      const __m128 zold = _mm_loadu_ps(zbuf + q);
+      const __m128 in = _mm_and_ps(cover, _mm_cmpgt_ps(iz, zold));
+      any = _mm_or_ps(any, in);
+      write(q, in, iz, zold);
+    }
+    return _mm_movemask_ps(any) != 0;
+  }
+  const __m128 all = _mm_castsi128_ps(_mm_set1_epi32(-1));
+  const __m128 last = _mm_load_ps(reinterpret_cast<const float*>(kTo[(u1 - u0) & 3]));
   for (int v = v0; v <= v1; ++v) {
     const __m128 y = _mm_set1_ps(yn[v]);
     const __m128 r0 = _mm_add_ps(_mm_mul_ps(e0y, y), e0z);
     const __m128 r1 = _mm_add_ps(_mm_mul_ps(e1y, y), e1z);
     const __m128 r2 = _mm_add_ps(_mm_mul_ps(e2y, y), e2z);
     const __m128 rz = _mm_add_ps(_mm_mul_ps(zy, y), zz);
-    uint32_t* row = zk + static_cast<std::size_t>(v) * row_stride;
-    __m128 lanes = first;
-    for (int g = g0; g <= g1; g += 4) {
-      const __m128 x = _mm_load_ps(xn + g);
-      __m128i* zp = reinterpret_cast<__m128i*>(row + 2 * g);
+    const std::size_t row = static_cast<std::size_t>(v) * row_stride;
+    for (int u = u0; u <= u1; u += 4) {
+      const __m128 x = _mm_loadu_ps(xn + u);
+      const __m128 lanes = u1 - u < 4 ? last : all;
       const __m128 f0 = _mm_add_ps(_mm_mul_ps(e0x, x), r0);
       const __m128 f1 = _mm_add_ps(_mm_mul_ps(e1x, x), r1);
       const __m128 f2 = _mm_add_ps(_mm_mul_ps(e2x, x), r2);
+      const __m128 cover = _mm_and_ps(_mm_and_ps(_mm_cmpge_ps(f0, zero), _mm_cmpge_ps(f1, zero)),
+                                      _mm_and_ps(_mm_cmpge_ps(f2, zero), lanes));
+      const std::size_t q = row + static_cast<std::size_t>(u);
       const __m128 iz = _mm_add_ps(_mm_mul_ps(zx, x), rz);
-      const __m128 zold = _mm_castsi128_ps(_mm_load_si128(zp));
-      if (g == g1) lanes = _mm_and_ps(lanes, to);
-      const __m128 in = _mm_and_ps(_mm_and_ps(_mm_and_ps(_mm_cmpge_ps(f0, zero), _mm_cmpge_ps(f1, zero)),
-                                              _mm_and_ps(_mm_cmpge_ps(f2, zero), _mm_cmpgt_ps(iz, zold))),
-                                   lanes);
-      lanes = _mm_castsi128_ps(_mm_set1_epi32(-1));
+      const __m128 zold = _mm_loadu_ps(zbuf + q);
+      const __m128 in = _mm_and_ps(cover, _mm_cmpgt_ps(iz, zold));
       any = _mm_or_ps(any, in);
-      _mm_store_si128(zp, _mm_castps_si128(_mm_or_ps(_mm_and_ps(in, iz), _mm_andnot_ps(in, zold))));
-      const __m128i m = _mm_castps_si128(in);
-      const __m128i kold = _mm_load_si128(zp + 1);
-      _mm_store_si128(zp + 1, _mm_or_si128(_mm_and_si128(m, kv), _mm_andnot_si128(m, kold)));
+      write(q, in, iz, zold);
     }
   }
   return _mm_movemask_ps(any) != 0;
@@ -150,17 +270,17 @@ inline bool scan_triangle(const float* xn, const float* yn, uint32_t* zk, std::s
   bool any = false;
   for (int v = v0; v <= v1; ++v) {
     const float y = yn[v];
-    const float r0 = e[0][1] * y + e[0][2], r1 = e[1][1] * y + e[1][2], r2 = e[2][1] * y + e[2][2];
-    const float rz = pz[1] * y + pz[2];
-    uint32_t* row = zk + static_cast<std::size_t>(v) * row_stride;
+    const float r0 = t.e[0][1] * y + t.e[0][2], r1 = t.e[1][1] * y + t.e[1][2], r2 = t.e[2][1] * y + t.e[2][2];
+    const float rz = t.pz[1] * y + t.pz[2];
+    float* zrow = zbuf + static_cast<std::size_t>(v) * row_stride;
+    uint32_t* krow = kbuf + static_cast<std::size_t>(v) * row_stride;
     for (int u = u0; u <= u1; ++u) {
       const float x = xn[u];
-      const float f0 = e[0][0] * x + r0, f1 = e[1][0] * x + r1, f2 = e[2][0] * x + r2;
-      const float iz = pz[0] * x + rz;
-      if ((f0 >= 0.0f) & (f1 >= 0.0f) & (f2 >= 0.0f) & (iz > load_z(row, u))) {
-        uint32_t* p = row + 2 * (u & ~3) + (u & 3);
-        std::memcpy(p, &iz, sizeof iz);
-        p[4] = key;
+      const float f0 = t.e[0][0] * x + r0, f1 = t.e[1][0] * x + r1, f2 = t.e[2][0] * x + r2;
+      const float iz = t.pz[0] * x + rz;
+      if ((f0 >= 0.0f) & (f1 >= 0.0f) & (f2 >= 0.0f) & (iz > zrow[u])) {
+        zrow[u] = iz;
+        krow[u] = key;
         any = true;
       }
     }
@@ -171,8 +291,9 @@ inline bool scan_triangle(const float* xn, const float* yn, uint32_t* zk, std::s
 
 /// The chunk vertices [0, n) (n a multiple of 4; SoA x, y, z) in the optical frame, with 1 / z, pixel
 /// coordinates and pixel-centre bounds in front of the near plane (see render()). The same arithmetic
-/// for every vertex, so a vertex shared by two chunks lands on the same values in both.
-inline void transform_vertices(const float* wx, const float* wy, const float* wz, std::size_t n, const float R[9],
+/// for every vertex, so a vertex shared by two chunks lands on the same values in both. Not inlined:
+/// render()'s triangle loop keeps more registers (~0.7 M fewer instructions per 640 x 480 frame).
+__attribute__((noinline)) void transform_vertices(const float* wx, const float* wy, const float* wz, std::size_t n, const float R[9],
                                const float o[3], float fx, float fy, float cx, float cy, float u_max, float v_max,
                                CamVertices& out) {
 #if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
@@ -207,10 +328,18 @@ inline void transform_vertices(const float* wx, const float* wy, const float* wz
     _mm_store_ps(out.u.data() + k, u);
     _mm_store_ps(out.v.data() + k, v);
     const __m128i ione = _mm_set1_epi32(1);
-    _mm_store_si128(reinterpret_cast<__m128i*>(out.u_lo.data() + k), _mm_add_epi32(floor4(_mm_sub_ps(uc, tol)), ione));
-    _mm_store_si128(reinterpret_cast<__m128i*>(out.u_hi.data() + k), floor4(_mm_add_ps(uc, tol)));
-    _mm_store_si128(reinterpret_cast<__m128i*>(out.v_lo.data() + k), _mm_add_epi32(floor4(_mm_sub_ps(vc, tol)), ione));
-    _mm_store_si128(reinterpret_cast<__m128i*>(out.v_hi.data() + k), floor4(_mm_add_ps(vc, tol)));
+    const __m128i ulo = _mm_add_epi32(floor4(_mm_sub_ps(uc, tol)), ione), uhi4 = floor4(_mm_add_ps(uc, tol));
+    const __m128i vlo = _mm_add_epi32(floor4(_mm_sub_ps(vc, tol)), ione), vhi4 = floor4(_mm_add_ps(vc, tol));
+    _mm_store_si128(reinterpret_cast<__m128i*>(out.u_lo.data() + k), ulo);
+    _mm_store_si128(reinterpret_cast<__m128i*>(out.u_hi.data() + k), uhi4);
+    _mm_store_si128(reinterpret_cast<__m128i*>(out.v_lo.data() + k), vlo);
+    _mm_store_si128(reinterpret_cast<__m128i*>(out.v_hi.data() + k), vhi4);
+    // Packed: (u_lo 0..3, -u_hi 0..3) and (v_lo 0..3, -v_hi 0..3), interleaved to 4 per vertex.
+    const __m128i zero = _mm_setzero_si128();
+    const __m128i U = _mm_packs_epi32(ulo, _mm_sub_epi32(zero, uhi4)), V = _mm_packs_epi32(vlo, _mm_sub_epi32(zero, vhi4));
+    const __m128i L = _mm_unpacklo_epi16(U, V), Hh = _mm_unpackhi_epi16(U, V);  // (u_lo, v_lo) and (-u_hi, -v_hi) pairs
+    _mm_store_si128(reinterpret_cast<__m128i*>(out.box.data() + 4 * k), _mm_unpacklo_epi32(L, Hh));
+    _mm_store_si128(reinterpret_cast<__m128i*>(out.box.data() + 4 * k + 8), _mm_unpackhi_epi32(L, Hh));
   }
 #else
   for (std::size_t k = 0; k < n; ++k) {
@@ -353,18 +482,28 @@ void TriangleRaster::commit() {
 bool TriangleRaster::render(const PinholeView& view, float max_range_m, uint32_t* keys) const {
   const int W = view.width, H = view.height;
   if (W < 1 || H < 1 || !committed_) return false;
-  const int S = (W + 3) & ~3;  // padded row stride
+  const int S = (W + 6) & ~3;  // padded row stride: a multiple of 4, at least W + 3
   const auto Sz = static_cast<std::size_t>(S);
   const int TW = (W + kTile - 1) / kTile, TH = (H + kTile - 1) / kTile;
-  const auto TWz = static_cast<std::size_t>(TW);
+  const int TS = TW + 3;  // tile row stride (padded: a 4-tile load from any tile stays inside)
+  const auto TSz = static_cast<std::size_t>(TS);
   Scratch& s = scratch();
-  s.zk.resize(2 * Sz * static_cast<std::size_t>(H));
-  for (std::size_t g = 0; g < s.zk.size(); g += 8) {
-    uint32_t* q = s.zk.data() + g;
-    q[0] = q[1] = q[2] = q[3] = 0u;  // 1 / z = 0.0f
-    q[4] = q[5] = q[6] = q[7] = kNoKey;
+  // 1 / z = 0 (nothing yet) and kNoKey (4 at a time: the size is a multiple of 4).
+  s.zbuf.resize(Sz * static_cast<std::size_t>(H));
+  s.kbuf.resize(s.zbuf.size());
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+  {
+    const __m128i none = _mm_set1_epi32(static_cast<int>(kNoKey));
+    for (std::size_t q = 0; q < s.zbuf.size(); q += 4) {
+      _mm_storeu_ps(s.zbuf.data() + q, _mm_setzero_ps());
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(s.kbuf.data() + q), none);
+    }
   }
-  s.tile_far.assign(TWz * static_cast<std::size_t>(TH), 0.0f);
+#else
+  std::fill(s.zbuf.begin(), s.zbuf.end(), 0.0f);
+  std::fill(s.kbuf.begin(), s.kbuf.end(), kNoKey);
+#endif
+  s.tile_far.assign(TSz * static_cast<std::size_t>(TH), 0.0f);
   s.tile_dirty.assign(s.tile_far.size(), 0);
   s.cam.resize(max_chunk_vertices_);
   float Rf[9], of[3];
@@ -388,13 +527,73 @@ bool TriangleRaster::render(const PinholeView& view, float max_range_m, uint32_t
   const Eigen::Vector3f o = view.origin_world.cast<float>();
   const float* xn = s.xn.data();
   const float* yn = s.yn.data();
-  uint32_t* zk = s.zk.data();
-  const std::size_t row_stride = 2 * Sz;
+  float* zbuf = s.zbuf.data();
+  uint32_t* kbuf = s.kbuf.data();
+  const std::size_t row_stride = Sz;
   float* tile_far = s.tile_far.data();
   uint8_t* tile_dirty = s.tile_dirty.data();
 
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+  const bool box16 = W < kBox16Max && H < kBox16Max;
+  const __m128i box_clamp = _mm_setr_epi16(0, 0, static_cast<int16_t>(1 - W), static_cast<int16_t>(1 - H), 0, 0, 0, 0);
+#endif
+
   // ---- frustum culling; visible chunks near to far (by their box's nearest optical z)
   s.order.clear();
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+  // 4 corners per lane set (x from lo, hi, lo, hi; y from lo, lo, hi, hi; z from lo, then hi), with
+  // the scalar code's arithmetic: p = R (w - o) row by row as ((R_i0 X + R_i1 Y) + R_i2 Z). The box's
+  // pixel bounds as well (for the coarse occlusion test below; used only where it is in front).
+  s.chunk_px.resize(chunks_.size());
+  {
+    const __m128 r00 = _mm_set1_ps(R(0, 0)), r01 = _mm_set1_ps(R(0, 1)), r02 = _mm_set1_ps(R(0, 2));
+    const __m128 r10 = _mm_set1_ps(R(1, 0)), r11 = _mm_set1_ps(R(1, 1)), r12 = _mm_set1_ps(R(1, 2));
+    const __m128 r20 = _mm_set1_ps(R(2, 0)), r21 = _mm_set1_ps(R(2, 1)), r22 = _mm_set1_ps(R(2, 2));
+    const __m128 xlo = _mm_set1_ps(x_lo), xhi = _mm_set1_ps(x_hi), ylo = _mm_set1_ps(y_lo), yhi = _mm_set1_ps(y_hi);
+    const __m128 near = _mm_set1_ps(kNearZ), one = _mm_set1_ps(1.0f);
+    const __m128 fxv = _mm_set1_ps(fx), fyv = _mm_set1_ps(fy), cxv = _mm_set1_ps(cx), cyv = _mm_set1_ps(cy);
+    auto hmin = [](__m128 m) {
+      m = _mm_min_ps(m, _mm_shuffle_ps(m, m, _MM_SHUFFLE(1, 0, 3, 2)));
+      return _mm_cvtss_f32(_mm_min_ps(m, _mm_shuffle_ps(m, m, _MM_SHUFFLE(2, 3, 0, 1))));
+    };
+    auto hmax = [](__m128 m) {
+      m = _mm_max_ps(m, _mm_shuffle_ps(m, m, _MM_SHUFFLE(1, 0, 3, 2)));
+      return _mm_cvtss_f32(_mm_max_ps(m, _mm_shuffle_ps(m, m, _MM_SHUFFLE(2, 3, 0, 1))));
+    };
+    for (std::size_t ci = 0; ci < chunks_.size(); ++ci) {
+      const Chunk& c = chunks_[ci];
+      const __m128 X = _mm_sub_ps(_mm_setr_ps(c.lo.x(), c.hi.x(), c.lo.x(), c.hi.x()), _mm_set1_ps(o.x()));
+      const __m128 Y = _mm_sub_ps(_mm_setr_ps(c.lo.y(), c.lo.y(), c.hi.y(), c.hi.y()), _mm_set1_ps(o.y()));
+      const __m128 Z0 = _mm_set1_ps(c.lo.z() - o.z()), Z1 = _mm_set1_ps(c.hi.z() - o.z());
+      const __m128 px_xy = _mm_add_ps(_mm_mul_ps(r00, X), _mm_mul_ps(r01, Y));
+      const __m128 py_xy = _mm_add_ps(_mm_mul_ps(r10, X), _mm_mul_ps(r11, Y));
+      const __m128 pz_xy = _mm_add_ps(_mm_mul_ps(r20, X), _mm_mul_ps(r21, Y));
+      const __m128 px0 = _mm_add_ps(px_xy, _mm_mul_ps(r02, Z0)), px1 = _mm_add_ps(px_xy, _mm_mul_ps(r02, Z1));
+      const __m128 py0 = _mm_add_ps(py_xy, _mm_mul_ps(r12, Z0)), py1 = _mm_add_ps(py_xy, _mm_mul_ps(r12, Z1));
+      const __m128 pz0 = _mm_add_ps(pz_xy, _mm_mul_ps(r22, Z0)), pz1 = _mm_add_ps(pz_xy, _mm_mul_ps(r22, Z1));
+      // Outside a plane: all 8 corners beyond it (both halves' 4 bits set).
+      auto all8 = [](__m128 m0, __m128 m1) { return (_mm_movemask_ps(m0) & _mm_movemask_ps(m1)) == 15; };
+      if (all8(_mm_cmple_ps(pz0, near), _mm_cmple_ps(pz1, near)) ||
+          all8(_mm_cmplt_ps(px0, _mm_mul_ps(xlo, pz0)), _mm_cmplt_ps(px1, _mm_mul_ps(xlo, pz1))) ||
+          all8(_mm_cmpgt_ps(px0, _mm_mul_ps(xhi, pz0)), _mm_cmpgt_ps(px1, _mm_mul_ps(xhi, pz1))) ||
+          all8(_mm_cmplt_ps(py0, _mm_mul_ps(ylo, pz0)), _mm_cmplt_ps(py1, _mm_mul_ps(ylo, pz1))) ||
+          all8(_mm_cmpgt_ps(py0, _mm_mul_ps(yhi, pz0)), _mm_cmpgt_ps(py1, _mm_mul_ps(yhi, pz1))))
+        continue;
+      const float z_min = hmin(_mm_min_ps(pz0, pz1));
+      if (z_min > max_range_m) continue;
+      s.order.emplace_back(z_min, static_cast<uint32_t>(ci));
+      if (z_min > kNearZ) {
+        const __m128 iz0 = _mm_div_ps(one, pz0), iz1 = _mm_div_ps(one, pz1);
+        const __m128 u0 = _mm_add_ps(_mm_mul_ps(_mm_mul_ps(fxv, px0), iz0), cxv);
+        const __m128 u1 = _mm_add_ps(_mm_mul_ps(_mm_mul_ps(fxv, px1), iz1), cxv);
+        const __m128 v0 = _mm_add_ps(_mm_mul_ps(_mm_mul_ps(fyv, py0), iz0), cyv);
+        const __m128 v1 = _mm_add_ps(_mm_mul_ps(_mm_mul_ps(fyv, py1), iz1), cyv);
+        s.chunk_px[ci] = {hmin(_mm_min_ps(u0, u1)), hmax(_mm_max_ps(u0, u1)), hmin(_mm_min_ps(v0, v1)),
+                          hmax(_mm_max_ps(v0, v1))};
+      }
+    }
+  }
+#else
   for (std::size_t ci = 0; ci < chunks_.size(); ++ci) {
     const Chunk& c = chunks_[ci];
     int out_near = 0, out_l = 0, out_r = 0, out_t = 0, out_b = 0;
@@ -414,40 +613,81 @@ bool TriangleRaster::render(const PinholeView& view, float max_range_m, uint32_t
     if (z_min > max_range_m) continue;
     s.order.emplace_back(z_min, static_cast<uint32_t>(ci));
   }
+#endif
   std::sort(s.order.begin(), s.order.end());
 
-  // A tile's far bound, recomputed (it was written since).
+  // Tile (tx, ty)'s far bound, recomputed (it was written since). A tile is one group of 4 pixels
+  // wide: the least of its rows' groups, then of the 4 lanes.
   auto refresh = [&](std::size_t t, int tx, int ty) {
     const int u0 = tx * kTile, u1 = std::min(W, u0 + kTile);
     const int v0 = ty * kTile, v1 = std::min(H, v0 + kTile);
+    tile_dirty[t] = 0;
 #if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
     if (u1 - u0 == kTile) {
-      __m128 m = _mm_set1_ps(std::numeric_limits<float>::infinity());
-      for (int v = v0; v < v1; ++v) {
-        const uint32_t* row = zk + static_cast<std::size_t>(v) * row_stride + 2 * u0;
-        for (int g = 0; g < kTile; g += 4)
-          m = _mm_min_ps(m, _mm_castsi128_ps(_mm_load_si128(reinterpret_cast<const __m128i*>(row + 2 * g))));
+      const float* q = zbuf + static_cast<std::size_t>(v0) * row_stride + static_cast<std::size_t>(u0);
+      __m128 m = _mm_loadu_ps(q);
+      for (int v = v0 + 1; v < v1; ++v) {
+        q += row_stride;
+        m = _mm_min_ps(m, _mm_loadu_ps(q));
       }
       m = _mm_min_ps(m, _mm_shuffle_ps(m, m, _MM_SHUFFLE(1, 0, 3, 2)));
       m = _mm_min_ps(m, _mm_shuffle_ps(m, m, _MM_SHUFFLE(2, 3, 0, 1)));
       tile_far[t] = _mm_cvtss_f32(m);
-      tile_dirty[t] = 0;
       return;
     }
 #endif
     float m = std::numeric_limits<float>::infinity();
     for (int v = v0; v < v1; ++v) {
-      const uint32_t* row = zk + static_cast<std::size_t>(v) * row_stride;
-      for (int u = u0; u < u1; ++u) m = std::min(m, load_z(row, u));
+      const float* row = zbuf + static_cast<std::size_t>(v) * row_stride;
+      for (int u = u0; u < u1; ++u) m = std::min(m, row[u]);
     }
     tile_far[t] = m;
-    tile_dirty[t] = 0;
+  };
+  // Whether every tile of [tx0, tx1] x [ty0, ty1] is nearer than 1 / z = iz (4 tiles per compare).
+  // Not inlined: inlined, its loops take registers from the triangle loop (~7 M more instructions
+  // per 640 x 480 frame: spills around every call).
+  auto hidden = [&](int tx0, int tx1, int ty0, int ty1, float iz) __attribute__((noinline)) {
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+    const __m128 t = _mm_set1_ps(iz);
+    for (int ty = ty0; ty <= ty1; ++ty) {
+      const std::size_t row = static_cast<std::size_t>(ty) * TSz;
+      for (int tx = tx0; tx <= tx1; tx += 4) {
+        const int n = std::min(tx1 - tx + 1, 4);
+        // The dirty flags of the (up to) 4 tiles in one word: refresh those first.
+        uint32_t dirty, mask;
+        std::memcpy(&dirty, tile_dirty + row + static_cast<std::size_t>(tx), sizeof dirty);
+        std::memcpy(&mask, kTileFlags[n - 1], sizeof mask);
+        if ((dirty & mask) != 0) {
+          for (int k = 0; k < n; ++k) {
+            const std::size_t ti = row + static_cast<std::size_t>(tx + k);
+            if (tile_dirty[ti] != 0) refresh(ti, tx + k, ty);
+          }
+        }
+        const int want = (1 << n) - 1;
+        if ((_mm_movemask_ps(_mm_cmpgt_ps(_mm_loadu_ps(tile_far + row + static_cast<std::size_t>(tx)), t)) & want) != want)
+          return false;
+      }
+    }
+#else
+    for (int ty = ty0; ty <= ty1; ++ty) {
+      const std::size_t row = static_cast<std::size_t>(ty) * TSz;
+      for (int tx = tx0; tx <= tx1; ++tx) {
+        const std::size_t ti = row + static_cast<std::size_t>(tx);
+        if (tile_dirty[ti] != 0) refresh(ti, tx, ty);
+        if (!(tile_far[ti] > iz)) return false;
+      }
+    }
+#endif
+    return true;
   };
 
   for (const auto& [z_near, ci] : s.order) {
     const Chunk& c = chunks_[ci];
     // ---- coarse occlusion: skip the chunk where every tile under its box is nearer than the box
     if (z_near > kNearZ) {
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+      const auto [u_min, u_max, v_min, v_max] = s.chunk_px[ci];
+#else
       float u_min = std::numeric_limits<float>::infinity(), u_max = -u_min, v_min = u_min, v_max = -u_min;
       for (int k = 0; k < 8; ++k) {
         const Eigen::Vector3f w((k & 1) != 0 ? c.hi.x() : c.lo.x(), (k & 2) != 0 ? c.hi.y() : c.lo.y(),
@@ -459,20 +699,13 @@ bool TriangleRaster::render(const PinholeView& view, float max_range_m, uint32_t
         v_min = std::min(v_min, fy * p.y() * iz + cy);
         v_max = std::max(v_max, fy * p.y() * iz + cy);
       }
+#endif
       const int tx0 = static_cast<int>(std::clamp(u_min - 1.0f, 0.0f, u_last)) / kTile;
       const int tx1 = static_cast<int>(std::clamp(u_max + 1.0f, 0.0f, u_last)) / kTile;
       const int ty0 = static_cast<int>(std::clamp(v_min - 1.0f, 0.0f, v_last)) / kTile;
       const int ty1 = static_cast<int>(std::clamp(v_max + 1.0f, 0.0f, v_last)) / kTile;
       const float chunk_iz = 1.0f / z_near;  // the box's nearest point
-      bool hidden = true;
-      for (int ty = ty0; ty <= ty1 && hidden; ++ty) {
-        for (int tx = tx0; tx <= tx1 && hidden; ++tx) {
-          const std::size_t t = static_cast<std::size_t>(ty) * TWz + static_cast<std::size_t>(tx);
-          if (tile_dirty[t] != 0) refresh(t, tx, ty);
-          hidden = tile_far[t] > chunk_iz;
-        }
-      }
-      if (hidden) continue;
+      if (hidden(tx0, tx1, ty0, ty1, chunk_iz)) continue;
     }
 
     // ---- the chunk's vertices in the optical frame; where the whole box is in front of the near
@@ -492,6 +725,9 @@ bool TriangleRaster::render(const PinholeView& view, float max_range_m, uint32_t
     const int32_t* uhi = cam.u_hi.data();
     const int32_t* vlo = cam.v_lo.data();
     const int32_t* vhi = cam.v_hi.data();
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+    const int16_t* box = cam.box.data();
+#endif
 
     for (uint32_t t = 0; t < c.key_count; ++t) {
       const uint32_t key = c.key_begin + t;
@@ -500,11 +736,26 @@ bool TriangleRaster::render(const PinholeView& view, float max_range_m, uint32_t
       int u0, u1, v0, v1;
       bool check_hidden = true;
       if (all_front) {
-        u0 = std::max(std::min(std::min(ulo[a], ulo[b]), ulo[d]), 0);
-        u1 = std::min(std::max(std::max(uhi[a], uhi[b]), uhi[d]), W - 1);
-        v0 = std::max(std::min(std::min(vlo[a], vlo[b]), vlo[d]), 0);
-        v1 = std::min(std::max(std::max(vhi[a], vhi[b]), vhi[d]), H - 1);
-        if ((u0 > u1) | (v0 > v1)) continue;
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+        if (box16) {
+          // (u0, v0, -u1, -v1) at once; empty where u0 + (-u1) or v0 + (-v1) > 0.
+          auto corner_box = [&](uint16_t k) { return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(box + 4 * k)); };
+          const __m128i m = _mm_max_epi16(_mm_min_epi16(_mm_min_epi16(corner_box(a), corner_box(b)), corner_box(d)), box_clamp);
+          const __m128i span = _mm_add_epi16(m, _mm_shufflelo_epi16(m, _MM_SHUFFLE(1, 0, 3, 2)));
+          if ((_mm_movemask_epi8(_mm_cmpgt_epi16(span, _mm_setzero_si128())) & 0xf) != 0) continue;
+          u0 = _mm_extract_epi16(m, 0);
+          v0 = _mm_extract_epi16(m, 1);
+          u1 = -static_cast<int16_t>(_mm_extract_epi16(m, 2));
+          v1 = -static_cast<int16_t>(_mm_extract_epi16(m, 3));
+        } else
+#endif
+        {
+          u0 = std::max(std::min(std::min(ulo[a], ulo[b]), ulo[d]), 0);
+          u1 = std::min(std::max(std::max(uhi[a], uhi[b]), uhi[d]), W - 1);
+          v0 = std::max(std::min(std::min(vlo[a], vlo[b]), vlo[d]), 0);
+          v1 = std::min(std::max(std::max(vhi[a], vhi[b]), vhi[d]), H - 1);
+          if ((u0 > u1) | (v0 > v1)) continue;
+        }
         if (c.cull_back_faces) {
           // Facing away: det(va, vb, vd) > 0, i.e. a positive signed area in pixel coordinates (fx, fy >
           // 0, all corners in front). Only where the area clearly exceeds the rounding of u and v.
@@ -561,39 +812,27 @@ bool TriangleRaster::render(const PinholeView& view, float max_range_m, uint32_t
       if (check_hidden) {
         // Hidden where every tile under the box is nearer than the triangle's nearest vertex.
         const float tri_iz = std::max(std::max(ciz[a], ciz[b]), ciz[d]);
-        bool hidden = true;
-        for (int ty = ty0; ty <= ty1 && hidden; ++ty) {
-          for (int tx = tx0; tx <= tx1 && hidden; ++tx) {
-            const std::size_t ti = static_cast<std::size_t>(ty) * TWz + static_cast<std::size_t>(tx);
-            if (tile_dirty[ti] != 0) refresh(ti, tx, ty);
-            hidden = tile_far[ti] > tri_iz;
-          }
-        }
-        if (hidden) continue;
+        if (hidden(tx0, tx1, ty0, ty1, tri_iz)) continue;
       }
 
-      // Edge functions e_k(r) = (v_i x v_j) . r, signed so that inside is >= 0 for both windings. The
-      // cross products in double (then rounded): in float they cancel for far, small triangles (their
-      // edges would move by a few hundredths of a pixel); v_j x v_i is still exactly -(v_i x v_j).
-      const Eigen::Vector3f va(cx_[a], cy_[a], cz_[a]), vb(cx_[b], cy_[b], cz_[b]), vd(cx_[d], cy_[d], cz_[d]);
-      const Eigen::Vector3d da = va.cast<double>(), db = vb.cast<double>(), dd = vd.cast<double>();
-      const Eigen::Vector3f c0 = db.cross(dd).cast<float>();  // opposite a
-      const Eigen::Vector3f c1 = dd.cross(da).cast<float>();  // opposite b
-      const Eigen::Vector3f c2 = da.cross(db).cast<float>();  // opposite d
-      // det(va, vb, vd) = n . va with n = (vb - va) x (vd - va): from the edges, not va . (vb x vd),
-      // which cancels badly for triangles seen nearly edge-on (silhouettes). 1 / z = n . r / det.
-      const Eigen::Vector3f nrm = (vb - va).cross(vd - va);
-      const float det = nrm.dot(va);
-      if (!(det != 0.0f) || !std::isfinite(det)) continue;
-      const float sign = det < 0.0f ? -1.0f : 1.0f;
-      const float e[3][3] = {{sign * c0.x(), sign * c0.y(), sign * c0.z()},
-                             {sign * c1.x(), sign * c1.y(), sign * c1.z()},
-                             {sign * c2.x(), sign * c2.y(), sign * c2.z()}};
-      const Eigen::Vector3f p = nrm / det;  // 1 / z = p . r
-      const float pz[3] = {p.x(), p.y(), p.z()};
-      if (scan_triangle(xn, yn, zk, row_stride, u0, u1, v0, v1, e, pz, key)) {
-        for (int ty = ty0; ty <= ty1; ++ty) {
-          for (int tx = tx0; tx <= tx1; ++tx) tile_dirty[static_cast<std::size_t>(ty) * TWz + static_cast<std::size_t>(tx)] = 1;
+      TrianglePlanes planes;
+      if (!setup_triangle(cx_, cy_, cz_, a, b, d, planes)) continue;
+      if (scan_triangle(xn, yn, zbuf, kbuf, row_stride, u0, u1, v0, v1, planes, key)) {
+        if (tx1 - tx0 < 4) {
+          // One word per row: the flags of tiles tx0 .. tx1, ORed in.
+          uint32_t flags;
+          std::memcpy(&flags, kTileFlags[tx1 - tx0], sizeof flags);
+          for (int ty = ty0; ty <= ty1; ++ty) {
+            uint8_t* row = tile_dirty + static_cast<std::size_t>(ty) * TSz + static_cast<std::size_t>(tx0);
+            uint32_t w;
+            std::memcpy(&w, row, sizeof w);
+            w |= flags;
+            std::memcpy(row, &w, sizeof w);
+          }
+        } else {
+          for (int ty = ty0; ty <= ty1; ++ty)
+            std::memset(tile_dirty + static_cast<std::size_t>(ty) * TSz + static_cast<std::size_t>(tx0), 1,
+                        static_cast<std::size_t>(tx1 - tx0 + 1));
         }
       }
     }
@@ -601,23 +840,20 @@ bool TriangleRaster::render(const PinholeView& view, float max_range_m, uint32_t
   // Out, without the padding; beyond max range along the optical axis is beyond it along the ray too.
   const float min_iz = 1.0f / max_range_m;
   for (int v = 0; v < H; ++v) {
-    const uint32_t* row = zk + static_cast<std::size_t>(v) * row_stride;
+    const float* zrow = zbuf + static_cast<std::size_t>(v) * row_stride;
+    const uint32_t* krow = kbuf + static_cast<std::size_t>(v) * row_stride;
     uint32_t* out = keys + static_cast<std::size_t>(v) * static_cast<std::size_t>(W);
-    int g = 0;
+    int u = 0;
 #if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
     const __m128 lo = _mm_set1_ps(min_iz);
     const __m128i none = _mm_set1_epi32(static_cast<int>(kNoKey));
-    for (; g + 4 <= W; g += 4) {
-      const __m128i* q = reinterpret_cast<const __m128i*>(row + 2 * g);
-      const __m128i far = _mm_castps_si128(_mm_cmplt_ps(_mm_castsi128_ps(_mm_load_si128(q)), lo));
-      const __m128i key = _mm_or_si128(_mm_and_si128(far, none), _mm_andnot_si128(far, _mm_load_si128(q + 1)));
-      _mm_storeu_si128(reinterpret_cast<__m128i*>(out + g), key);
+    for (; u + 4 <= W; u += 4) {
+      const __m128i far = _mm_castps_si128(_mm_cmplt_ps(_mm_loadu_ps(zrow + u), lo));
+      const __m128i key = _mm_loadu_si128(reinterpret_cast<const __m128i*>(krow + u));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(out + u), _mm_or_si128(_mm_and_si128(far, none), _mm_andnot_si128(far, key)));
     }
 #endif
-    for (; g < W; ++g) {
-      const uint32_t* q = row + 2 * (g & ~3) + (g & 3);
-      out[g] = load_z(row, g) < min_iz ? kNoKey : q[4];
-    }
+    for (; u < W; ++u) out[u] = zrow[u] < min_iz ? kNoKey : krow[u];
   }
   return true;
 }
