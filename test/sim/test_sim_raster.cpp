@@ -366,8 +366,11 @@ void shadow_rays(const EmbreeScene& scene, const PinholeView& view, const Eigen:
   }
 }
 
-/// Fraction of shadow rays where occluded_parallel() (the map) and occluded() (rays) agree.
-double shadow_agreement(const EmbreeScene& scene, const PinholeView& view, const Eigen::Vector3f& sun) {
+/// Fraction of shadow rays where occluded_parallel() (the map) and occluded() (rays) agree; with
+/// `at_edge`, also the fraction of the disagreeing rays that lie at a shadow edge: a ray from a point
+/// 1.5 texels (6 mm) beside the origin, across the sun, gives the map's answer.
+double shadow_agreement(const EmbreeScene& scene, const PinholeView& view, const Eigen::Vector3f& sun,
+                        double* at_edge = nullptr) {
   std::vector<Eigen::Vector3f> so, normals;
   shadow_rays(scene, view, sun, &so, &normals);
   std::vector<uint8_t> by_map(so.size()), by_rays(so.size());
@@ -376,14 +379,37 @@ double shadow_agreement(const EmbreeScene& scene, const PinholeView& view, const
   scene.occluded(so.data(), dirs.data(), so.size(), 1000.0f, by_rays.data());
   std::size_t same = 0;
   for (std::size_t i = 0; i < so.size(); ++i) same += by_map[i] == by_rays[i];
+  if (at_edge != nullptr) {
+    const Eigen::Vector3f e1 = sun.unitOrthogonal(), e2 = sun.cross(e1);
+    std::size_t off = 0, edge = 0;
+    for (std::size_t i = 0; i < so.size(); ++i) {
+      if (by_map[i] == by_rays[i]) continue;
+      ++off;
+      const Eigen::Vector3f o[4] = {so[i] + 0.006f * e1, so[i] - 0.006f * e1, so[i] + 0.006f * e2, so[i] - 0.006f * e2};
+      const Eigen::Vector3f d[4] = {sun, sun, sun, sun};
+      uint8_t b[4];
+      scene.occluded(o, d, 4, 1000.0f, b);
+      edge += b[0] == by_map[i] || b[1] == by_map[i] || b[2] == by_map[i] || b[3] == by_map[i];
+    }
+    *at_edge = off == 0 ? 1.0 : static_cast<double>(edge) / static_cast<double>(off);
+  }
   return so.empty() ? 1.0 : static_cast<double>(same) / static_cast<double>(so.size());
 }
 
 TEST(SimShadowMap, AgreesWithShadowRaysOnTheDefaultField) {
   const Eigen::Vector3f sun = Illumination{}.sun_direction_world.normalized().cast<float>();
   const RgbdCamera cam{CameraParams{}};
+  // The default edge_margin 0.5: the map answers every ray it can (an edge lies within half a texel, 2 mm,
+  // of where rays put it: less than the sun's penumbra, 0.53 deg, which the simulator does not model, for
+  // occluders more than 0.2 m above); so the rays that disagree lie at shadow edges (~95 % within 6 mm of
+  // one; the rest mostly at occluders thinner than a texel, which slip between the map's lines).
   for (double t : {0.0, 11.0, 21.0}) {
-    EXPECT_GE(shadow_agreement(default_scene(), view_of(cam, camera_pose(t)), sun), 0.99) << "t " << t;
+    double at_edge = 0.0;
+    const double same = shadow_agreement(default_scene(), view_of(cam, camera_pose(t)), sun, &at_edge);
+    std::printf("t %.0f s: map and rays agree on %.3f %% of the shadow rays, %.2f %% of the others at an edge\n", t,
+                100.0 * same, 100.0 * at_edge);
+    EXPECT_GE(same, 0.975) << "t " << t;
+    EXPECT_GE(at_edge, 0.9) << "t " << t;
   }
   Eigen::Vector3f built = Eigen::Vector3f::Zero();
   ASSERT_TRUE(default_scene().shadow_map_direction(&built));
@@ -391,6 +417,12 @@ TEST(SimShadowMap, AgreesWithShadowRaysOnTheDefaultField) {
   // Another sun direction: no map for it, so the rays answer (exactly).
   const Eigen::Vector3f other = Eigen::Vector3f(-0.5f, 0.2f, 0.8f).normalized();
   EXPECT_EQ(shadow_agreement(default_scene(), view_of(cam, camera_pose(5.0)), other), 1.0);
+  // edge_margin 0.25: rays for the band around the edges, so (but for occluders thinner than a texel) the
+  // rays' answers.
+  EmbreeSceneOptions exact;
+  exact.shadow_map.edge_margin = 0.25f;
+  const EmbreeScene scene(mesh_field(default_field()), exact);
+  for (double t : {0.0, 21.0}) EXPECT_GE(shadow_agreement(scene, view_of(cam, camera_pose(t)), sun), 0.99) << "t " << t;
 }
 
 /// The camera's shadow answers for a view's lit hits (RgbdCamera's path: sun_answers() where the scene
@@ -458,7 +490,7 @@ TEST(SimShadowMap, TrianglesTheMapKnowsAgreeWithShadowRays) {
   std::printf("shadow answers: %zu receivers, %.1f %% from their triangle (agree with rays on %.3f %%), all %.3f %%\n",
               all.receivers, 100.0 * known, 100.0 * known_same, 100.0 * same);
   EXPECT_GE(known_same, 0.99);
-  EXPECT_GE(same, 0.99);
+  EXPECT_GE(same, 0.975);  // the rest from the map's points (edge_margin 0.5: AgreesWithShadowRaysOnTheDefaultField)
   EXPECT_GE(known, 0.5);  // what the triangles save: most receivers need no shadow ray and no map query
 }
 
@@ -662,7 +694,9 @@ TEST(SimShadowMap, UpdateObjectKeepsRasterAndMapInStep) {
   const Agreement a = raster_vs_rays(scene, view_of(cam, T));
   EXPECT_GE(a.ids, 0.995);
   EXPECT_LE(a.depth_off, 1e-4);
-  EXPECT_GE(shadow_agreement(scene, view_of(cam, T), sun), 0.99);
+  double at_edge = 0.0;
+  EXPECT_GE(shadow_agreement(scene, view_of(cam, T), sun, &at_edge), 0.975);
+  EXPECT_GE(at_edge, 0.9);
   // Hide a leaf entirely: no pixel may still show it.
   const uint32_t hidden = plant.leaves[0].instance_id;
   scene.update_object(hidden, TriangleMesh{});

@@ -126,8 +126,9 @@ struct CameraParams {
   /// kRaster is ~4x faster than kRays over the default field (rasterize + resolve vs Embree rays);
   /// kRays is the reference.
   CameraVisibility visibility = CameraVisibility::kRaster;
-  /// kShadowMap is ~2.5x faster than kRays over the default field and agrees on ~99.6 % of the lit
-  /// pixels (shadow_map.hpp); kRays is the reference.
+  /// kShadowMap answers the shadows ~5x faster than kRays over the default field, agreeing on ~98.4 % of the lit
+  /// pixels, the others at shadow edges (shadow_map.hpp; half of them answered per triangle,
+  /// RasterCaster::sun_answers()); kRays is the reference.
   ShadowMethod shadow_method = ShadowMethod::kShadowMap;
 };
 

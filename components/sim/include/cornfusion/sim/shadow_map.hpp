@@ -15,8 +15,9 @@
 // penumbra at 1 m). A receiver nearly parallel to the direction (m . d < min_receiver_cos), or a ray
 // that ends before it leaves the map's box: unknown. Lines outside the map's rectangle miss the
 // bounding box, so they count as free. Occluders narrower than a texel can slip between the lines.
-// Over the default field (4 mm texels, default sun) ~6 % of the camera's shadow rays come back
-// unknown, and the rest agree with the rays on ~99.6 %.
+// Over the default field (4 mm texels, default sun, edge_margin 0.5: never unknown but for oblique
+// receivers) the answers agree with the camera's shadow rays on ~98.4 % (~95 % of the others lie within
+// 6 mm of a shadow edge); with edge_margin 0.25 ~6 % come back unknown and the rest agree on ~99.6 %.
 #pragma once
 
 #include <cstddef>
@@ -38,8 +39,10 @@ struct ShadowMapParams {
   float min_receiver_cos = 0.05f;  ///< below: the receiver is too oblique for the map (unknown)
   /// Mixed neighbourhoods: the bilinear blend of the four verdicts below this is free, above
   /// 1 - this blocked, in between unknown. 0 = every mixed neighbourhood is unknown (exact but for
-  /// sub-texel occluders); 0.5 = never unknown (a plain, interpolated shadow map).
-  float edge_margin = 0.25f;
+  /// sub-texel occluders); 0.5 = never unknown (a plain, interpolated shadow map; the default since
+  /// 2026-12-17: an edge then lies within half a texel of the rays' one, less than the sun's penumbra,
+  /// which the simulator does not model, and the camera needs no fallback rays: -10 % camera time).
+  float edge_margin = 0.5f;
   /// triangle(): a triangle is lit everywhere where no line around it sees more than this * (1 + 1 /
   /// cos(incidence)) above its plane (plus bias_m) [m] (about what a camera lifts its shadow rays by:
   /// 2 mm * (1 + 1 / cos) and more with distance).
