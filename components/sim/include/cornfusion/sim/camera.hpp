@@ -18,9 +18,13 @@
 //
 // Visibility and shadows: by default (CameraParams::visibility = kRaster, shadow_method = kShadowMap)
 // a scene that is also a RasterCaster (raster_caster.hpp; EmbreeScene is) rasterises the view and
-// answers the sun's shadow rays from a shadow map; the hits are those of the rays up to float
-// rounding and ties at triangle edges, the shadows those of the rays except for occluders thinner
-// than the map's texels. Other scenes, or kRays, get one ray per pixel (and per lit pixel).
+// answers the sun's shadows from a shadow map (per triangle where the map knows the whole triangle lit
+// or shadowed, RasterCaster::sun_answers(), else per point); the hits are those of the rays up to float
+// rounding and ties at triangle edges, the shadows those of the rays but for edges moved by up to half a
+// texel (2 mm; ShadowMapParams::edge_margin) and occluders thinner than a texel. Other scenes, or
+// kRays, get one ray per pixel (and per lit pixel).
+// Per-pixel draws (colour and depth noise) come from four xoshiro128** engines side by side (the
+// l-th pixel of each group of four takes engine l), seeded from one draw of the caller's rng.
 #pragma once
 
 #include <cstdint>
