@@ -19,6 +19,7 @@
 #include "cornfusion/sim/shadow_map.hpp"
 
 #if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+#include <emmintrin.h>
 #include <xmmintrin.h>
 #endif
 
@@ -148,10 +149,20 @@ struct EmbreeScene::Impl {
     uint32_t instance_id = 0, plant_id = 0;
   };
   std::vector<KeyTriangle> key_triangles;
-  // resolve() reads a record's first 21 floats four at a time: v0, e1, e2, corner_normals, ng.
+  // resolve() reads a record's first 24 words four at a time: v0, e1, e2, corner_normals, ng, then the
+  // flags (ng_valid, smooth, object_class: one word), instance_id and plant_id.
   static_assert(offsetof(KeyTriangle, e1) == 12 && offsetof(KeyTriangle, corner_normals) == 36 &&
-                    offsetof(KeyTriangle, ng) == 72 && sizeof(KeyTriangle) >= 96,
-                "KeyTriangle's floats are not where resolve() loads them");
+                    offsetof(KeyTriangle, ng) == 72 && offsetof(KeyTriangle, ng_valid) == 84 &&
+                    offsetof(KeyTriangle, smooth) == 85 && offsetof(KeyTriangle, object_class) == 86 &&
+                    offsetof(KeyTriangle, instance_id) == 88 && offsetof(KeyTriangle, plant_id) == 92 &&
+                    sizeof(bool) == 1 && sizeof(KeyTriangle) >= 96,
+                "KeyTriangle's fields are not where resolve() loads them");
+  // resolve_four() writes RayHits as eight words: hit (1, its padding 0), distance_m, normal_world,
+  // instance_id, object_class (its padding 0), plant_id; and reads four Vector3f as 12 floats.
+  static_assert(offsetof(RayHit, hit) == 0 && offsetof(RayHit, distance_m) == 4 &&
+                    offsetof(RayHit, normal_world) == 8 && offsetof(RayHit, instance_id) == 20 && offsetof(RayHit, object_class) == 24 &&
+                    offsetof(RayHit, plant_id) == 28 && sizeof(RayHit) == 32 && sizeof(Eigen::Vector3f) == 12,
+                "RayHit is not laid out as resolve() writes it");
   Eigen::AlignedBox3f bounds;                        // of every mesh the scene has held
   // The sun shadow map (options.shadow_map.texel_m > 0), built on first use; shared so a query can
   // go on without the lock while another thread (re)builds it.
@@ -346,7 +357,8 @@ struct EmbreeScene::Impl {
                                                   float max_range_m, RayHit* hits, std::vector<uint32_t>& redo,
                                                   std::size_t i) {
     const KeyTriangle* kts = s.key_triangles.data();
-    // The records' first 21 floats (v0, e1, e2, the corner normals, ng), one register per float and lane.
+    // The records' first 24 words (v0, e1, e2, the corner normals, ng, the flags, the ids), one register per
+    // word and lane.
     __m128 f[24];
     for (int b = 0; b < 6; ++b) {
       const float* r0 = reinterpret_cast<const float*>(kts + keys[0]) + 4 * b;
@@ -363,13 +375,19 @@ struct EmbreeScene::Impl {
     const __m128 v0x = f[0], v0y = f[1], v0z = f[2], e1x = f[3], e1y = f[4], e1z = f[5], e2x = f[6], e2y = f[7],
                  e2z = f[8];
     const Eigen::Vector3f* dr = directions;
-    const Eigen::Vector3f* og = origins;
-    const __m128 dx = _mm_setr_ps(dr[0].x(), dr[1].x(), dr[2].x(), dr[3].x());
-    const __m128 dy = _mm_setr_ps(dr[0].y(), dr[1].y(), dr[2].y(), dr[3].y());
-    const __m128 dz = _mm_setr_ps(dr[0].z(), dr[1].z(), dr[2].z(), dr[3].z());
-    const __m128 ox = _mm_setr_ps(og[0].x(), og[1].x(), og[2].x(), og[3].x());
-    const __m128 oy = _mm_setr_ps(og[0].y(), og[1].y(), og[2].y(), og[3].y());
-    const __m128 oz = _mm_setr_ps(og[0].z(), og[1].z(), og[2].z(), og[3].z());
+    // Four vectors (12 floats in a row) as x, y and z registers: three loads and six shuffles.
+    auto soa = [](const Eigen::Vector3f* p, __m128& x, __m128& y, __m128& z) {
+      const float* q = p[0].data();
+      // a = x0 y0 z0 x1, b = y1 z1 x2 y2, c = z2 x3 y3 z3
+      const __m128 a = _mm_loadu_ps(q), b = _mm_loadu_ps(q + 4), c = _mm_loadu_ps(q + 8);
+      x = _mm_shuffle_ps(a, _mm_shuffle_ps(b, c, _MM_SHUFFLE(1, 1, 2, 2)), _MM_SHUFFLE(2, 0, 3, 0));
+      y = _mm_shuffle_ps(_mm_shuffle_ps(a, b, _MM_SHUFFLE(0, 0, 1, 1)), _mm_shuffle_ps(b, c, _MM_SHUFFLE(2, 2, 3, 3)),
+                         _MM_SHUFFLE(2, 0, 2, 0));
+      z = _mm_shuffle_ps(_mm_shuffle_ps(a, b, _MM_SHUFFLE(1, 1, 2, 2)), c, _MM_SHUFFLE(3, 0, 2, 0));
+    };
+    __m128 dx, dy, dz, ox, oy, oz;
+    soa(directions, dx, dy, dz);
+    soa(origins, ox, oy, oz);
     // Eigen's order: a.cross(b) = (ay bz - az by, az bx - ax bz, ax by - ay bx), a.dot(b) = ax bx + (ay by + az bz).
     auto mul = [](__m128 a, __m128 b) { return _mm_mul_ps(a, b); };
     auto dot = [&](__m128 ax, __m128 ay, __m128 az, __m128 bx, __m128 by, __m128 bz) {
@@ -411,7 +429,37 @@ struct EmbreeScene::Impl {
     nx = _mm_div_ps(nx, safe);
     ny = _mm_div_ps(ny, safe);
     nz = _mm_div_ps(nz, safe);
-    const int smooth_ok = _mm_movemask_ps(_mm_and_ps(pos, _mm_cmplt_ps(dot(nx, ny, nz, dx, dy, dz), zero)));
+    const __m128 smooth_lanes = _mm_and_ps(pos, _mm_cmplt_ps(dot(nx, ny, nz, dx, dy, dz), zero));
+    if (plain == 0xF) {
+      // All four are hits: their RayHits built in registers (the scalar code's choices lane by lane) and
+      // stored as two 16-byte rows each.
+      const __m128i flags = _mm_castps_si128(f[21]);  // bytes: ng_valid, smooth, object_class, padding
+      const __m128i byte = _mm_set1_epi32(0xFF), none = _mm_setzero_si128();
+      const __m128 valid = _mm_castsi128_ps(_mm_cmpgt_epi32(_mm_and_si128(flags, byte), none));
+      const __m128 smooth = _mm_castsi128_ps(_mm_cmpgt_epi32(_mm_and_si128(_mm_srli_epi32(flags, 8), byte), none));
+      const __m128 cls = _mm_castsi128_ps(_mm_and_si128(_mm_srli_epi32(flags, 16), byte));
+      const __m128 use_s = _mm_and_ps(smooth, smooth_lanes);
+      const __m128 sign = _mm_set1_ps(-0.0f);
+      auto pick = [&](__m128 ns, __m128 g, __m128 dd) {
+        const __m128 flat = _mm_or_ps(_mm_and_ps(valid, g), _mm_andnot_ps(valid, _mm_xor_ps(dd, sign)));
+        return _mm_or_ps(_mm_and_ps(use_s, ns), _mm_andnot_ps(use_s, flat));
+      };
+      __m128 r0 = _mm_castsi128_ps(_mm_set1_epi32(1)), r1 = t, r2 = pick(nx, gx, dx), r3 = pick(ny, gy, dy);
+      __m128 r4 = pick(nz, gz, dz), r5 = f[22], r6 = cls, r7 = f[23];
+      _MM_TRANSPOSE4_PS(r0, r1, r2, r3);  // per lane: hit, distance_m, normal x, y
+      _MM_TRANSPOSE4_PS(r4, r5, r6, r7);  // per lane: normal z, instance_id, object_class, plant_id
+      float* h = reinterpret_cast<float*>(hits);
+      _mm_storeu_ps(h, r0);
+      _mm_storeu_ps(h + 4, r4);
+      _mm_storeu_ps(h + 8, r1);
+      _mm_storeu_ps(h + 12, r5);
+      _mm_storeu_ps(h + 16, r2);
+      _mm_storeu_ps(h + 20, r6);
+      _mm_storeu_ps(h + 24, r3);
+      _mm_storeu_ps(h + 28, r7);
+      return;
+    }
+    const int smooth_ok = _mm_movemask_ps(smooth_lanes);
     alignas(16) float out[7][4];
     _mm_store_ps(out[0], t);
     _mm_store_ps(out[1], gx);
