@@ -345,6 +345,20 @@ TEST(SimRaster, RejectsOutOfRangeIndices) {
 
 // ---- shadows ---------------------------------------------------------------------------------------
 
+/// The shadow ray of one hit as RgbdCamera makes it (origin lifted off the lit side, the receiver normal on
+/// that side); false for a hit that needs none (a miss, or facing away from the sun unless a leaf).
+bool shadow_ray_of(const RayHit& h, const Eigen::Vector3f& o, const Eigen::Vector3f& d, const Eigen::Vector3f& sun,
+                   Eigen::Vector3f* origin, Eigen::Vector3f* normal) {
+  if (!h.hit) return false;
+  const float c = h.normal_world.dot(sun);
+  if (!(c > 0.0f || (c < 0.0f && h.object_class == 1))) return false;
+  const float side = c > 0.0f ? 1.0f : -1.0f;
+  const float eps = 2e-3f + 1e-4f * h.distance_m;
+  *origin = o + d * h.distance_m + h.normal_world * (side * eps) + sun * eps;
+  *normal = h.normal_world * side;
+  return true;
+}
+
 /// Shadow-ray origins and receiver normals of a view's lit hits, as RgbdCamera makes them.
 void shadow_rays(const EmbreeScene& scene, const PinholeView& view, const Eigen::Vector3f& sun,
                  std::vector<Eigen::Vector3f>* so, std::vector<Eigen::Vector3f>* normals) {
@@ -354,15 +368,11 @@ void shadow_rays(const EmbreeScene& scene, const PinholeView& view, const Eigen:
   scene.cast(o.data(), d.data(), o.size(), 50.0f, hits.data());
   so->clear();
   normals->clear();
+  Eigen::Vector3f origin, normal;
   for (std::size_t i = 0; i < hits.size(); ++i) {
-    const RayHit& h = hits[i];
-    if (!h.hit) continue;
-    const float c = h.normal_world.dot(sun);
-    if (!(c > 0.0f || (c < 0.0f && h.object_class == 1))) continue;
-    const float side = c > 0.0f ? 1.0f : -1.0f;
-    const float eps = 2e-3f + 1e-4f * h.distance_m;
-    so->push_back(o[i] + d[i] * h.distance_m + h.normal_world * (side * eps) + sun * eps);
-    normals->push_back(h.normal_world * side);
+    if (!shadow_ray_of(hits[i], o[i], d[i], sun, &origin, &normal)) continue;
+    so->push_back(origin);
+    normals->push_back(normal);
   }
 }
 
@@ -445,15 +455,11 @@ SunAgreement sun_agreement(const EmbreeScene& scene, const PinholeView& view, co
   scene.sun_answers(sun, keys.data(), hits.data(), o.size(), known.data());
   std::vector<Eigen::Vector3f> so, normals;
   std::vector<uint8_t> answer_known;
+  Eigen::Vector3f origin, normal;
   for (std::size_t i = 0; i < hits.size(); ++i) {
-    const RayHit& h = hits[i];
-    if (!h.hit) continue;
-    const float c = h.normal_world.dot(sun);
-    if (!(c > 0.0f || (c < 0.0f && h.object_class == 1))) continue;
-    const float side = c > 0.0f ? 1.0f : -1.0f;
-    const float eps = 2e-3f + 1e-4f * h.distance_m;
-    so.push_back(o[i] + d[i] * h.distance_m + h.normal_world * (side * eps) + sun * eps);
-    normals.push_back(h.normal_world * side);
+    if (!shadow_ray_of(hits[i], o[i], d[i], sun, &origin, &normal)) continue;
+    so.push_back(origin);
+    normals.push_back(normal);
     answer_known.push_back(known[i]);
   }
   std::vector<uint8_t> by_map(so.size()), by_rays(so.size());

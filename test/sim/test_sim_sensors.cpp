@@ -281,6 +281,25 @@ TEST(SimDepthNoiseNear, ErrorGrowsSharplyNearTheLimit) {
   EXPECT_DOUBLE_EQ(cs::depth_noise_sigma_m(p.depth, 0.29), 0.0);
 }
 
+namespace {
+/// Pearson correlation of (x, y) pairs, accumulated.
+struct Pairs {
+  double n = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0;
+  void add(double x, double y) {
+    n += 1.0;
+    sx += x;
+    sy += y;
+    sxx += x * x;
+    syy += y * y;
+    sxy += x * y;
+  }
+  double rho() const {
+    const double cxy = sxy / n - sx / n * sy / n, cxx = sxx / n - sx / n * sx / n, cyy = syy / n - sy / n * sy / n;
+    return cxy / std::sqrt(cxx * cyy);
+  }
+};
+}  // namespace
+
 // Each pixel's draws are its own (the depth pass takes them row by row, apart from the per-pixel arithmetic):
 // with independent pixels (no correlated field) the errors of horizontal and vertical neighbours are
 // uncorrelated, so are the errors of one pixel in two frames, and holes are no more likely next to a hole.
@@ -294,22 +313,7 @@ TEST(SimDepthNoise, DrawsAreIndependentBetweenPixelsAndFrames) {
   const cs::RgbdFrame b = cam.render(wall_at(1.0), Eigen::Isometry3d::Identity(), no_shadows(), rng);
   auto err = [](const cs::RgbdFrame& f, int v, int u) { return static_cast<double>(f.depth_mm.at<uint16_t>(v, u)) - 1000.0; };
   auto hole = [](const cs::RgbdFrame& f, int v, int u) { return f.depth_mm.at<uint16_t>(v, u) == 0; };
-  // Pearson correlation of pairs where both pixels have a depth.
-  struct Pairs {
-    double n = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0;
-    void add(double x, double y) {
-      n += 1.0;
-      sx += x;
-      sy += y;
-      sxx += x * x;
-      syy += y * y;
-      sxy += x * y;
-    }
-    double rho() const {
-      const double cxy = sxy / n - sx / n * sy / n, cxx = sxx / n - sx / n * sx / n, cyy = syy / n - sy / n * sy / n;
-      return cxy / std::sqrt(cxx * cyy);
-    }
-  };
+  // Pearson correlation (Pairs) of pairs where both pixels have a depth.
   Pairs right, below, next_frame;
   double holes = 0.0, pixels = 0.0, hole_pairs = 0.0;
   for (int v = 0; v + 1 < a.depth_mm.rows; ++v) {
@@ -554,21 +558,6 @@ TEST(SimColor, NoiseHasTheModelStdAndIndependentDraws) {
     ASSERT_GT(value, 20) << "channel " << c;
     ASSERT_LT(value, 235) << "channel " << c;
   }
-  struct Pairs {  // Pearson correlation
-    double n = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0;
-    void add(double x, double y) {
-      n += 1.0;
-      sx += x;
-      sy += y;
-      sxx += x * x;
-      syy += y * y;
-      sxy += x * y;
-    }
-    double rho() const {
-      const double cxy = sxy / n - sx / n * sy / n, cxx = sxx / n - sx / n * sx / n, cyy = syy / n - sy / n * sy / n;
-      return cxy / std::sqrt(cxx * cyy);
-    }
-  };
   std::vector<Pairs> checks(7);  // R-G, R-B, G-B of a pixel; R right, B right, R below; R in the next frame
   std::vector<double> all;
   for (int v = 0; v + 1 < a.rgb8.rows; ++v) {
