@@ -126,6 +126,23 @@ RTCRay single_ray(const Eigen::Vector3f& origin, const Eigen::Vector3f& directio
 }
 }  // namespace
 
+namespace {
+/// The smooth normal at barycentrics (u, v) of a triangle with corner normals c, turned to the side of the
+/// geometric normal ng (the sheet's side the ray is on): true, and *n, where it is non-zero and faces the ray
+/// `dir`; false where the caller should take the geometric normal.
+inline bool smooth_normal(const std::array<Eigen::Vector3f, 3>& c, float u, float v, const Eigen::Vector3f& ng,
+                          const Eigen::Vector3f& dir, Eigen::Vector3f* n) {
+  Eigen::Vector3f ns = (1.0f - u - v) * c[0] + u * c[1] + v * c[2];
+  if (ns.dot(ng) < 0.0f) ns = -ns;
+  const float ls = ns.norm();
+  if (!(ls > 0.0f)) return false;
+  ns /= ls;
+  if (!(ns.dot(dir) < 0.0f)) return false;
+  *n = ns;
+  return true;
+}
+}  // namespace
+
 struct EmbreeScene::Impl {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
@@ -271,6 +288,20 @@ struct EmbreeScene::Impl {
     return std::make_shared<SunShadowMap>(self, direction, bounds, options.shadow_map);
   }
 
+  /// The shadow map along `direction` (built here on first use), or null where there is none for it: no
+  /// map configured, a direction that is not finite and non-zero, an empty scene, or a map of another
+  /// direction. @pre map_mutex is held.
+  std::shared_ptr<SunShadowMap> map_along(const RayCaster& self, const Eigen::Vector3f& direction) const {
+    if (!(options.shadow_map.texel_m > 0.0f && direction.allFinite() && direction.squaredNorm() > 0.0f &&
+          !bounds.isEmpty()))
+      return nullptr;
+    if (!map) {
+      map = build_map(self, direction);
+      map_direction = direction;
+    }
+    return map_direction == direction ? map : nullptr;
+  }
+
   /// RasterCaster::sun_answers() of key `k`: SunShadowMap::triangle() of its triangle.
   uint8_t classify(const SunShadowMap& m, std::size_t k) const {
     const KeyTriangle& t = key_triangles[k];
@@ -332,17 +363,7 @@ struct EmbreeScene::Impl {
     if (kt.smooth) {
       u = std::clamp(u, 0.0f, 1.0f);
       v = std::clamp(v, 0.0f, 1.0f - u);
-      const auto& c = kt.corner_normals;
-      Eigen::Vector3f ns = (1.0f - u - v) * c[0] + u * c[1] + v * c[2];
-      if (ns.dot(ng) < 0.0f) ns = -ns;
-      const float ls = ns.norm();
-      if (ls > 0.0f) {
-        ns /= ls;
-        if (ns.dot(d) < 0.0f) {
-          hit.normal_world = ns;
-          return;
-        }
-      }
+      if (smooth_normal(kt.corner_normals, u, v, ng, d, &hit.normal_world)) return;
     }
     hit.normal_world = kt.ng_valid ? ng : Eigen::Vector3f(-d);
   }
@@ -493,12 +514,7 @@ struct EmbreeScene::Impl {
   void finish(unsigned geom_id, unsigned prim_id, float u, float v, float ng_x, float ng_y, float ng_z, float tfar,
               const Eigen::Vector3f& dir, float max_range, RayHit& hit) const {
     if (geom_id == RTC_INVALID_GEOMETRY_ID) {
-      hit.hit = false;
-      hit.distance_m = max_range;
-      hit.normal_world = Eigen::Vector3f::UnitZ();
-      hit.instance_id = 0;
-      hit.object_class = 0;
-      hit.plant_id = 0;
+      miss(max_range, hit);
       return;
     }
     const Geometry& g = geometries[geom_id];
@@ -509,19 +525,7 @@ struct EmbreeScene::Impl {
     const float len = ng.norm();
     ng = len > 0.0f ? Eigen::Vector3f(ng / len) : Eigen::Vector3f(-dir);
     if (ng.dot(dir) > 0.0f) ng = -ng;
-    if (g.smooth) {
-      const auto& c = g.corner_normals[prim_id];
-      Eigen::Vector3f ns = (1.0f - u - v) * c[0] + u * c[1] + v * c[2];
-      if (ns.dot(ng) < 0.0f) ns = -ns;  // the sheet's side the ray is on
-      const float ls = ns.norm();
-      if (ls > 0.0f) {
-        ns /= ls;
-        if (ns.dot(dir) < 0.0f) {
-          hit.normal_world = ns;
-          return;
-        }
-      }
-    }
+    if (g.smooth && smooth_normal(g.corner_normals[prim_id], u, v, ng, dir, &hit.normal_world)) return;
     hit.normal_world = ng;
   }
 
@@ -872,14 +876,9 @@ void EmbreeScene::occluded_parallel(const Eigen::Vector3f& direction_world, cons
   if (n == 0) return;
   const Impl& s = *impl_;
   std::shared_ptr<const SunShadowMap> map;
-  if (s.options.shadow_map.texel_m > 0.0f && direction_world.allFinite() && direction_world.squaredNorm() > 0.0f &&
-      !s.bounds.isEmpty()) {
+  {
     std::lock_guard<std::mutex> lock(s.map_mutex);
-    if (!s.map) {
-      s.map = s.build_map(*this, direction_world);
-      s.map_direction = direction_world;
-    }
-    if (s.map_direction == direction_world) map = s.map;
+    map = s.map_along(*this, direction_world);
   }
   if (!map) {
     occluded(origins_world, std::vector<Eigen::Vector3f>(n, direction_world).data(), n, max_range_m, blocked);
@@ -914,17 +913,8 @@ void EmbreeScene::sun_answers(const Eigen::Vector3f& direction_world, const uint
                               std::size_t n, uint8_t* answers) const {
   if (n == 0) return;
   const Impl& s = *impl_;
-  if (!(s.options.raster && s.options.shadow_map.texel_m > 0.0f && direction_world.allFinite() &&
-        direction_world.squaredNorm() > 0.0f && !s.bounds.isEmpty())) {
-    std::fill(answers, answers + n, kSunAsk);
-    return;
-  }
-  std::lock_guard<std::mutex> lock(s.map_mutex);
-  if (!s.map) {
-    s.map = s.build_map(*this, direction_world);
-    s.map_direction = direction_world;
-  }
-  if (s.map_direction != direction_world) {
+  std::lock_guard<std::mutex> lock(s.map_mutex);  // held while keys are classified on first sight
+  if (!s.options.raster || !s.map_along(*this, direction_world)) {
     std::fill(answers, answers + n, kSunAsk);
     return;
   }
