@@ -8,11 +8,13 @@
 // checksums rendered the same frames bit for bit (for optimisations meant to keep the outputs).
 #include <time.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "cornfusion/sim/scene.hpp"
 #include "cornfusion/sim/simulation.hpp"
@@ -67,10 +69,12 @@ int main(int argc, char** argv) {
   const auto end_ns = static_cast<int64_t>(sim_seconds * 1e9);
   double camera_s = 0, lidar_s = 0, imu_s = 0, truth_s = 0;
   int64_t frames = 0, sweeps = 0, samples = 0;
+  std::vector<double> frame_ms;  // camera CPU time per frame
   for (int64_t k = 0; sim.camera_time_ns(k) < end_ns; ++k) {
     const double t0 = thread_cpu_s();
     const cornfusion::sim::CameraShot shot = sim.camera_frame(k);
-    camera_s += thread_cpu_s() - t0;
+    frame_ms.push_back(1e3 * (thread_cpu_s() - t0));
+    camera_s += frame_ms.back() / 1e3;
     ++frames;
     if (checksum) {
       uint64_t h = 1469598103934665603ull;
@@ -106,6 +110,15 @@ int main(int argc, char** argv) {
                 n > 0 ? 1e3 * cpu_s / static_cast<double>(n) : 0.0, cpu_s > 0 ? sim_seconds / cpu_s : 0.0);
   };
   line("camera 640x480 @ 30 Hz", frames, camera_s);
+  if (frame_ms.size() > 1) {
+    // The first frame also builds the sun shadow map and classifies every triangle it shows for the shadows;
+    // the later ones show what a frame costs once a drive is under way (median, and the least: the machine's
+    // quietest moment).
+    std::vector<double> later(frame_ms.begin() + 1, frame_ms.end());
+    std::sort(later.begin(), later.end());
+    std::printf("    first frame %.1f ms; later frames median %.2f ms, least %.2f ms\n", frame_ms.front(),
+                later[later.size() / 2], later.front());
+  }
   line("LiDAR 16x1800 @ 10 Hz", sweeps, lidar_s);
   line("IMU @ 200 Hz", samples, imu_s);
   if (truth) line("per-object truth @ 10 Hz", frames / 3 + 1, truth_s);

@@ -124,28 +124,33 @@ TEST(SimRaster, ResolvedHitsMatchEmbreeRaysOnTheDefaultField) {
 }
 
 // resolve() takes four pixels a step where it can (SSE2) and single pixels elsewhere: the same keys give the
-// same hits bit for bit whether resolved as one batch or one pixel at a time.
+// same hits and sun answers bit for bit whether resolved as one batch or one pixel at a time.
 TEST(SimRaster, ResolveGivesTheSameHitsInOneBatchAsOneByOne) {
   const RgbdCamera cam{CameraParams{}};
   const EmbreeScene& scene = default_scene();
+  const Eigen::Vector3f sun = Illumination{}.sun_direction_world.normalized().cast<float>();
   const PinholeView view = view_of(cam, camera_pose(7.0));
   std::vector<Eigen::Vector3f> o, d;
   pixel_rays(view, &o, &d);
   std::vector<uint32_t> keys(o.size());
   ASSERT_TRUE(scene.rasterize(view, 50.0f, keys.data()));
   std::vector<RayHit> batch(o.size()), single(o.size());
-  scene.resolve(o.data(), d.data(), keys.data(), o.size(), 50.0f, batch.data());
-  std::size_t hits = 0;
+  std::vector<uint8_t> batch_sun(o.size()), single_sun(o.size());
+  scene.resolve(o.data(), d.data(), keys.data(), o.size(), 50.0f, batch.data(), &sun, batch_sun.data());
+  std::size_t hits = 0, known = 0;
   for (std::size_t i = 0; i < o.size(); ++i) {
-    scene.resolve(&o[i], &d[i], &keys[i], 1, 50.0f, &single[i]);
+    scene.resolve(&o[i], &d[i], &keys[i], 1, 50.0f, &single[i], &sun, &single_sun[i]);
     const RayHit& a = batch[i];
     const RayHit& b = single[i];
     hits += a.hit;
+    known += batch_sun[i] != RasterCaster::kSunAsk;
     ASSERT_TRUE(a.hit == b.hit && a.distance_m == b.distance_m && a.normal_world == b.normal_world &&
                 a.instance_id == b.instance_id && a.object_class == b.object_class && a.plant_id == b.plant_id)
         << "pixel " << i;
+    ASSERT_EQ(batch_sun[i], single_sun[i]) << "pixel " << i;
   }
   EXPECT_GT(hits, o.size() / 2);
+  EXPECT_GT(known, hits * 9 / 10);
 }
 
 TEST(SimRaster, CameraImagesMatchTheRayCastCamera) {
@@ -435,12 +440,13 @@ TEST(SimShadowMap, AgreesWithShadowRaysOnTheDefaultField) {
   for (double t : {0.0, 21.0}) EXPECT_GE(shadow_agreement(scene, view_of(cam, camera_pose(t)), sun), 0.99) << "t " << t;
 }
 
-/// The camera's shadow answers for a view's lit hits (RgbdCamera's path: sun_answers() where the scene
-/// knows the hit's triangle, occluded_parallel() for the rest) against shadow rays.
+/// The camera's shadow answers for a view's lit hits (RgbdCamera's path: resolve()'s sun answers where the
+/// scene knows them from the hit's triangle, occluded_parallel() for the rest) against shadow rays.
 struct SunAgreement {
   std::size_t receivers = 0;   ///< hits that need a shadow answer
-  std::size_t known = 0;       ///< of them, answered by sun_answers() (lit or shadowed triangle)
+  std::size_t known = 0;       ///< of them, answered by resolve() (lit or shadowed triangle, or its lattice)
   std::size_t known_same = 0;  ///< of those, the same answer as the ray's
+  std::size_t known_map = 0;   ///< of those, the same answer as the map's query() for the point
   std::size_t same = 0;        ///< of all receivers, the same answer as the ray's
 };
 
@@ -450,9 +456,8 @@ SunAgreement sun_agreement(const EmbreeScene& scene, const PinholeView& view, co
   std::vector<uint32_t> keys(o.size());
   EXPECT_TRUE(scene.rasterize(view, 50.0f, keys.data()));
   std::vector<RayHit> hits(o.size());
-  scene.resolve(o.data(), d.data(), keys.data(), o.size(), 50.0f, hits.data());
   std::vector<uint8_t> known(o.size());
-  scene.sun_answers(sun, keys.data(), hits.data(), o.size(), known.data());
+  scene.resolve(o.data(), d.data(), keys.data(), o.size(), 50.0f, hits.data(), &sun, known.data());
   std::vector<Eigen::Vector3f> so, normals;
   std::vector<uint8_t> answer_known;
   Eigen::Vector3f origin, normal;
@@ -473,6 +478,7 @@ SunAgreement sun_agreement(const EmbreeScene& scene, const PinholeView& view, co
     const uint8_t answer = is_known ? (answer_known[i] == RasterCaster::kSunShadowed ? 1 : 0) : by_map[i];
     r.known += is_known;
     r.known_same += is_known && answer == by_rays[i];
+    r.known_map += is_known && answer == by_map[i];
     r.same += answer == by_rays[i];
   }
   return r;
@@ -487,17 +493,25 @@ TEST(SimShadowMap, TrianglesTheMapKnowsAgreeWithShadowRays) {
     all.receivers += a.receivers;
     all.known += a.known;
     all.known_same += a.known_same;
+    all.known_map += a.known_map;
     all.same += a.same;
   }
   ASSERT_GT(all.receivers, 100000u);
   const double known = static_cast<double>(all.known) / static_cast<double>(all.receivers);
   const double known_same = static_cast<double>(all.known_same) / static_cast<double>(all.known);
+  const double known_map = static_cast<double>(all.known_map) / static_cast<double>(all.known);
   const double same = static_cast<double>(all.same) / static_cast<double>(all.receivers);
-  std::printf("shadow answers: %zu receivers, %.1f %% from their triangle (agree with rays on %.3f %%), all %.3f %%\n",
-              all.receivers, 100.0 * known, 100.0 * known_same, 100.0 * same);
-  EXPECT_GE(known_same, 0.99);
-  EXPECT_GE(same, 0.975);  // the rest from the map's points (edge_margin 0.5: AgreesWithShadowRaysOnTheDefaultField)
-  EXPECT_GE(known, 0.5);  // what the triangles save: most receivers need no shadow ray and no map query
+  std::printf("shadow answers: %zu receivers, %.1f %% from their triangle (agree with rays on %.3f %%, with the map's "
+              "point queries on %.3f %%), all %.3f %%\n",
+              all.receivers, 100.0 * known, 100.0 * known_same, 100.0 * known_map, 100.0 * same);
+  // Measured: 98.9 % known; 98.12 % agree with the rays (the map's own point queries: 98.33 %,
+  // AgreesWithShadowRaysOnTheDefaultField), 98.98 % with those queries (a lattice point is up to 1.4 mm from
+  // the pixel's point, the lift differs by under 1 mm, and a whole triangle's answer by the tolerances of
+  // SunShadowMap::triangle()).
+  EXPECT_GE(known, 0.95);  // what the triangles save: nearly no receiver needs a shadow ray or a map query
+  EXPECT_GE(known_map, 0.985);
+  EXPECT_GE(known_same, 0.975);
+  EXPECT_GE(same, 0.975);
 }
 
 /// The default field's bounding box and its meshes in a TriangleRaster (object k = mesh k).
@@ -631,8 +645,7 @@ TEST(SimShadowMap, SunAnswersFollowTheSceneAndAskWhereTheyCannotKnow) {
   std::vector<uint8_t> answers(o.size());
   auto answer = [&]() {
     EXPECT_TRUE(scene.rasterize(view, 50.0f, keys.data()));
-    scene.resolve(o.data(), d.data(), keys.data(), o.size(), 50.0f, hits.data());
-    scene.sun_answers(sun, keys.data(), hits.data(), o.size(), answers.data());
+    scene.resolve(o.data(), d.data(), keys.data(), o.size(), 50.0f, hits.data(), &sun, answers.data());
     EXPECT_EQ(hits[centre].instance_id, 1u);
     return answers[centre];
   };
@@ -640,18 +653,66 @@ TEST(SimShadowMap, SunAnswersFollowTheSceneAndAskWhereTheyCannotKnow) {
   // The plate moves 1 m along y: the same floor is now in the sun.
   scene.update_object(2, floor_and_plate(1.0f)[1]);
   EXPECT_EQ(answer(), RasterCaster::kSunLit);
-  // Another direction than the map's, a hit that is not on its key's triangle: asked.
-  scene.sun_answers(Eigen::Vector3f::UnitZ(), keys.data(), hits.data(), o.size(), answers.data());
+  // Another direction than the map's, a pixel cast as a ray (its hit may lie on another triangle), a miss:
+  // asked.
+  const Eigen::Vector3f up = Eigen::Vector3f::UnitZ();
+  scene.resolve(o.data(), d.data(), keys.data(), o.size(), 50.0f, hits.data(), &up, answers.data());
   EXPECT_EQ(answers[centre], RasterCaster::kSunAsk);
-  hits[centre].instance_id = 2;
-  scene.sun_answers(sun, keys.data(), hits.data(), o.size(), answers.data());
+  keys[centre] = RasterCaster::kRayKey;
+  keys[0] = RasterCaster::kMissKey;
+  scene.resolve(o.data(), d.data(), keys.data(), o.size(), 50.0f, hits.data(), &sun, answers.data());
+  EXPECT_EQ(hits[centre].instance_id, 1u);
   EXPECT_EQ(answers[centre], RasterCaster::kSunAsk);
+  EXPECT_FALSE(hits[0].hit);
+  EXPECT_EQ(answers[0], RasterCaster::kSunAsk);
   // Without a raster: always asked.
   EmbreeSceneOptions no_raster;
   no_raster.raster = false;
   const EmbreeScene rays_only(floor_and_plate(0.0f), no_raster);
-  rays_only.sun_answers(sun, keys.data(), hits.data(), o.size(), answers.data());
+  rays_only.resolve(o.data(), d.data(), keys.data(), o.size(), 50.0f, hits.data(), &sun, answers.data());
   EXPECT_TRUE(std::all_of(answers.begin(), answers.end(), [](uint8_t a) { return a == RasterCaster::kSunAsk; }));
+}
+
+// A shadow edge across floor triangles: resolve()'s answers from the triangles' lattices follow the
+// plate's shadow, as the exact geometry says, but for a band of a few millimetres along its edge.
+TEST(SimShadowMap, LatticeAnswersFollowAShadowEdgeAcrossTriangles) {
+  EmbreeScene scene(floor_and_plate(0.0f));
+  const Eigen::Vector3f sun = Eigen::Vector3f(1.0f, 0.0f, 1.0f).normalized();
+  // Looking straight down from 0.5 m at the shadow's edge x = -0.1 (the shadow: [-0.3, -0.1] x [0, 0.2]).
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(-0.1, 0.1, 0.5);
+  const PinholeView view = small_view(T, 160, 120);
+  std::vector<Eigen::Vector3f> o, d;
+  pixel_rays(view, &o, &d);
+  std::vector<uint32_t> keys(o.size());
+  ASSERT_TRUE(scene.rasterize(view, 50.0f, keys.data()));
+  std::vector<RayHit> hits(o.size());
+  std::vector<uint8_t> answers(o.size());
+  scene.resolve(o.data(), d.data(), keys.data(), o.size(), 50.0f, hits.data(), &sun, answers.data());
+  std::size_t floor = 0, asked = 0, near_edge_known = 0, wrong = 0;
+  for (std::size_t i = 0; i < o.size(); ++i) {
+    if (!hits[i].hit || hits[i].instance_id != 1) continue;
+    ++floor;
+    const Eigen::Vector3f p = o[i] + d[i] * hits[i].distance_m;
+    const float to_edge = std::min(std::min(std::fabs(p.x() + 0.1f), std::fabs(p.x() + 0.3f)),
+                                   std::min(std::fabs(p.y()), std::fabs(p.y() - 0.2f)));
+    if (answers[i] == RasterCaster::kSunAsk) {
+      ++asked;
+      continue;
+    }
+    const bool shadowed = p.x() > -0.3f && p.x() < -0.1f && p.y() > 0.0f && p.y() < 0.2f;
+    if (to_edge < 0.01f) ++near_edge_known;
+    // Off by at most a lattice point's distance (1.4 mm at 2 mm spacing) plus the map's half texel (2 mm).
+    if ((answers[i] == RasterCaster::kSunShadowed) != shadowed && to_edge > 0.004f) {
+      ++wrong;
+      ADD_FAILURE() << "pixel " << i << " at (" << p.x() << ", " << p.y() << "), " << to_edge << " m from the edge";
+    }
+  }
+  ASSERT_GT(floor, o.size() / 2);
+  EXPECT_EQ(wrong, 0u);
+  EXPECT_LT(asked, floor / 100);          // the edge's triangles answer from their lattices...
+  EXPECT_GT(near_edge_known, floor / 20);  // ...right up to the edge
 }
 
 TEST(SimShadowMap, BatchQueriesAnswerAsSingleOnes) {

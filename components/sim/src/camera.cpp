@@ -378,7 +378,7 @@ struct CameraScratch {
   std::vector<RayHit> hits;
   std::vector<uint32_t> shadow_index;
   std::vector<uint8_t> blocked;
-  std::vector<uint8_t> sun_known;  ///< RasterCaster::sun_answers() of a band
+  std::vector<uint8_t> sun_known;  ///< RasterCaster::resolve()'s sun answers of a band
   std::vector<float> visibility, cos_incidence;
   std::vector<float> soil_factor;   ///< per band pixel: soil_texture()'s albedo factor (1 off the soil)
   std::vector<float> z_padded;      ///< true depth where measurable (in [min_z, max_z]), else -1; a border of NaN
@@ -809,7 +809,9 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
     const auto i0u = static_cast<uint32_t>(i0);
     if (raster) {
       rotate(R, rays_optical_.data() + i0, m, dirs);
-      raster_scene->resolve(buf.origins.data(), dirs, buf.keys.data() + i0, m, max_range, hits);
+      // With the map, also the shadows the scene knows from what it keeps per triangle.
+      raster_scene->resolve(buf.origins.data(), dirs, buf.keys.data() + i0, m, max_range, hits,
+                            use_map && shadows ? &sun : nullptr, buf.sun_known.data());
     } else {
       for (std::size_t k = 0; k < m; ++k) dirs[k] = R * rays_optical_[order[k]];
       scene.cast(buf.origins.data(), dirs, m, max_range, hits);
@@ -817,13 +819,10 @@ RgbdFrame RgbdCamera::render(const RayCaster& scene, const Eigen::Isometry3d& T_
 
     std::fill(visibility, visibility + m, 1.0f);
     if (shadows) {
-      // With the raster and the map, most pixels lie on a triangle the map knows to be wholly lit or
-      // wholly in shadow (RasterCaster::sun_answers()); only the others get a shadow ray.
-      const uint8_t* sun_known = nullptr;
-      if (raster && use_map) {
-        raster_scene->sun_answers(sun, buf.keys.data() + i0, hits, m, buf.sun_known.data());
-        sun_known = buf.sun_known.data();
-      }
+      // With the raster and the map, resolve() answered most pixels from what the scene keeps per
+      // triangle (wholly lit or in shadow, or the map's answers at a lattice of the triangle's points);
+      // only the others get a shadow ray.
+      const uint8_t* sun_known = raster && use_map ? buf.sun_known.data() : nullptr;
       std::size_t ns = 0;
       for (std::size_t j = 0; j < m; ++j) {
         const RayHit& h = hits[j];

@@ -164,6 +164,14 @@ struct EmbreeScene::Impl {
     bool smooth = false;
     uint8_t object_class = 0;
     uint32_t instance_id = 0, plant_id = 0;
+    // The shadow along the map's direction (resolve() with a sun direction), in the record's second cache
+    // line, which resolve() reads anyway: valid where sun_generation is Impl::sun_generation. sun_word =
+    // RasterCaster::kSunLit, kSunShadowed or kSunAsk for the whole triangle, or n << 2 (n >= 1): the map's
+    // answers at the triangle's lattice of n steps, their blocked bits in sun_bits in
+    // SunShadowMap::triangle_points()' order. Written by resolve() under map_mutex.
+    mutable uint32_t sun_generation = 0;
+    mutable uint32_t sun_word = 0;
+    mutable std::array<uint8_t, 24> sun_bits{};
   };
   std::vector<KeyTriangle> key_triangles;
   // resolve() reads a record's first 24 words four at a time: v0, e1, e2, corner_normals, ng, then the
@@ -172,7 +180,7 @@ struct EmbreeScene::Impl {
                     offsetof(KeyTriangle, ng) == 72 && offsetof(KeyTriangle, ng_valid) == 84 &&
                     offsetof(KeyTriangle, smooth) == 85 && offsetof(KeyTriangle, object_class) == 86 &&
                     offsetof(KeyTriangle, instance_id) == 88 && offsetof(KeyTriangle, plant_id) == 92 &&
-                    sizeof(bool) == 1 && sizeof(KeyTriangle) >= 96,
+                    sizeof(bool) == 1 && sizeof(KeyTriangle) == 128,
                 "KeyTriangle's fields are not where resolve() loads them");
   // resolve_four() writes RayHits as eight words: hit (1, its padding 0), distance_m, normal_world,
   // instance_id, object_class (its padding 0), plant_id; and reads four Vector3f as 12 floats.
@@ -186,12 +194,13 @@ struct EmbreeScene::Impl {
   mutable std::mutex map_mutex;
   mutable std::shared_ptr<SunShadowMap> map;
   mutable Eigen::Vector3f map_direction = Eigen::Vector3f::Zero();  // as asked (the map's key)
-  // SunShadowMap::triangle() per raster key (sun_answers(); kUnclassified until a pixel shows the key),
-  // for the map `classes_map` and the keys of commit_raster() number `classes_keys`; under map_mutex,
-  // reset when either changed.
-  static constexpr uint8_t kUnclassified = 0xFF;
+  // The sun answers' generation (KeyTriangle::sun_generation): a new one whenever the map or the keys
+  // (commit_raster() number `classes_keys`) changed since the last resolve() with the sun; 0 = none.
+  static constexpr float kLatticeSpacingTexels = 0.5f;  // lattice points at most this far apart...
+  static constexpr int kLatticeMaxSteps = 17;             // ...on triangles of up to this many steps (24 bytes)
+  static constexpr float kLatticeLiftM = 0.0025f;         // RgbdCamera's shadow-ray lift at 5 m
   uint64_t keys_generation = 0;
-  mutable std::vector<uint8_t> sun_classes;
+  mutable uint32_t sun_generation = 0;
   mutable std::shared_ptr<const SunShadowMap> classes_map;  // (kept alive: compared by address)
   mutable uint64_t classes_keys = 0;
 
@@ -302,14 +311,92 @@ struct EmbreeScene::Impl {
     return map_direction == direction ? map : nullptr;
   }
 
-  /// RasterCaster::sun_answers() of key `k`: SunShadowMap::triangle() of its triangle.
-  uint8_t classify(const SunShadowMap& m, std::size_t k) const {
-    const KeyTriangle& t = key_triangles[k];
-    const SunShadowMap::Answer a = m.triangle(t.v0, t.v0 + t.e1, t.v0 + t.e2);
-    return a == SunShadowMap::Answer::kFree      ? RasterCaster::kSunLit
-           : a == SunShadowMap::Answer::kBlocked ? RasterCaster::kSunShadowed
-                                                 : RasterCaster::kSunAsk;
+  /// Classifies `t` for the shadow along map `m` (KeyTriangle::sun_word): SunShadowMap::triangle() of it,
+  /// else its lattice where the map answers every point of it, else kSunAsk. @pre map_mutex is held.
+  void classify(const SunShadowMap& m, const KeyTriangle& t) const {
+    t.sun_generation = sun_generation;
+    const Eigen::Vector3f a = t.v0, b = t.v0 + t.e1, c = t.v0 + t.e2;
+    const SunShadowMap::Answer whole = m.triangle(a, b, c);
+    t.sun_word = whole == SunShadowMap::Answer::kFree      ? RasterCaster::kSunLit
+                 : whole == SunShadowMap::Answer::kBlocked ? RasterCaster::kSunShadowed
+                                                           : RasterCaster::kSunAsk;
+    // A shadow edge nearby: a lattice blended per pixel is an interpolated map (edge_margin 0.5); a smaller
+    // margin asks for the exact band around the edges, per point.
+    if (whole != SunShadowMap::Answer::kUnknown || options.shadow_map.edge_margin < 0.5f) return;
+    const float longest = std::max({t.e1.norm(), t.e2.norm(), (t.e2 - t.e1).norm()});
+    float steps = std::ceil(longest / (kLatticeSpacingTexels * options.shadow_map.texel_m));
+    if (steps > static_cast<float>(kLatticeMaxSteps)) steps = std::ceil(longest / options.shadow_map.texel_m);
+    if (!(steps <= static_cast<float>(kLatticeMaxSteps))) return;  // too large (or not finite): per point
+    const int n = std::max(1, static_cast<int>(steps));
+    const std::size_t count = static_cast<std::size_t>(n + 1) * static_cast<std::size_t>(n + 2) / 2;
+    SunShadowMap::Answer points[(kLatticeMaxSteps + 1) * (kLatticeMaxSteps + 2) / 2];
+    static_assert((kLatticeMaxSteps + 1) * (kLatticeMaxSteps + 2) / 2 <= 8 * 24, "the lattice fits sun_bits");
+    m.triangle_points(a, b, c, n, kLatticeLiftM, points);
+    std::array<uint8_t, 24> bits{};
+    for (std::size_t q = 0; q < count; ++q) {
+      if (points[q] == SunShadowMap::Answer::kUnknown) return;  // too oblique a receiver, or degenerate
+      if (points[q] == SunShadowMap::Answer::kBlocked) bits[q >> 3] = static_cast<uint8_t>(bits[q >> 3] | 1u << (q & 7));
+    }
+    t.sun_bits = bits;
+    t.sun_word = static_cast<uint32_t>(n) << 2;
   }
+
+  /// The shadow at barycentrics (u, v) (u, v >= 0, u + v <= 1) of key triangle `t` along map `m`
+  /// (classified here on first sight): its class, or on a lattice the answer at the lattice point nearest
+  /// to (u, v) (without branches: lattice and whole triangles alternate from pixel to pixel).
+  /// @pre map_mutex is held.
+  [[gnu::always_inline]] uint8_t sun_at(const SunShadowMap& m, const KeyTriangle& t, float u, float v) const {
+    if (t.sun_generation != sun_generation) classify(m, t);
+    const uint32_t word = t.sun_word;
+    const int n = static_cast<int>(word >> 2);  // 0: not a lattice (point (0, 0) is then read and not used)
+    const float nf = static_cast<float>(n);
+    int i = static_cast<int>(u * nf + 0.5f), j = static_cast<int>(v * nf + 0.5f);
+    // Rounding both up can step off the lattice (i + j <= n) by one: back along the larger coordinate.
+    // (Selects as arithmetic: as branches they are mispredicted on ~40 % of the pixels.)
+    const int over = std::max(0, i + j - n);
+    const int back_i = over * static_cast<int>(u >= v);
+    i -= back_i;
+    j -= over - back_i;
+    const int q = j * (n + 1) - ((j * (j - 1)) >> 1) + i;  // row j holds n - j + 1 points
+    const uint32_t bit = static_cast<uint32_t>(t.sun_bits[static_cast<std::size_t>(q >> 3)]) >> (q & 7) & 1u;
+    const uint32_t lattice = 0u - static_cast<uint32_t>(n != 0);  // all ones on a lattice
+    return static_cast<uint8_t>((bit & lattice) | (word & 3u & ~lattice));
+  }
+
+#if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
+  /// sun_at() of four pixels (keys, their barycentrics u and v in lanes): the same answers, four lanes at
+  /// a time (the lattice index in float: exact for these small integers). @pre map_mutex is held.
+  [[gnu::always_inline]] void sun_four(const SunShadowMap& m, const KeyTriangle* kts, const uint32_t* keys, __m128 u,
+                                       __m128 v, uint8_t* answers) const {
+    const KeyTriangle* t[4] = {kts + keys[0], kts + keys[1], kts + keys[2], kts + keys[3]};
+    for (const KeyTriangle* k : t)
+      if (k->sun_generation != sun_generation) classify(m, *k);
+    const __m128i word = _mm_setr_epi32(static_cast<int>(t[0]->sun_word), static_cast<int>(t[1]->sun_word),
+                                        static_cast<int>(t[2]->sun_word), static_cast<int>(t[3]->sun_word));
+    const __m128i n = _mm_srli_epi32(word, 2);
+    const __m128 nf = _mm_cvtepi32_ps(n), half = _mm_set1_ps(0.5f);
+    __m128i i = _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(u, nf), half));
+    __m128i j = _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(v, nf), half));
+    const __m128i d = _mm_sub_epi32(_mm_add_epi32(i, j), n);
+    const __m128i over = _mm_andnot_si128(_mm_srai_epi32(d, 31), d);  // max(0, d)
+    const __m128i u_larger = _mm_castps_si128(_mm_cmpge_ps(u, v));
+    i = _mm_sub_epi32(i, _mm_and_si128(over, u_larger));
+    j = _mm_sub_epi32(j, _mm_andnot_si128(u_larger, over));
+    const __m128 jf = _mm_cvtepi32_ps(j);
+    const __m128 qf = _mm_add_ps(_mm_sub_ps(_mm_mul_ps(jf, _mm_add_ps(nf, _mm_set1_ps(1.0f))),
+                                            _mm_mul_ps(half, _mm_mul_ps(jf, _mm_sub_ps(jf, _mm_set1_ps(1.0f))))),
+                                 _mm_cvtepi32_ps(i));
+    alignas(16) int32_t q[4], w[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(q), _mm_cvttps_epi32(qf));
+    _mm_store_si128(reinterpret_cast<__m128i*>(w), word);
+    for (std::size_t l = 0; l < 4; ++l) {
+      const uint32_t bit = static_cast<uint32_t>(t[l]->sun_bits[static_cast<std::size_t>(q[l] >> 3)]) >> (q[l] & 7) & 1u;
+      const auto wl = static_cast<uint32_t>(w[l]);
+      const uint32_t lattice = 0u - static_cast<uint32_t>((wl >> 2) != 0);
+      answers[l] = static_cast<uint8_t>((bit & lattice) | (wl & 3u & ~lattice));
+    }
+  }
+#endif
 
   /// A miss as cast() reports it.
   static void miss(float max_range, RayHit& hit) {
@@ -325,8 +412,12 @@ struct EmbreeScene::Impl {
 
   /// resolve() for one pixel `i`: its hit from key's record, or a miss, or i appended to `redo` (cast
   /// it as a ray).
+  /// `sun_map`: null, or the map along which pixel i's shadow goes to *sun_answer (sun_at(); kSunAsk unless
+  /// the hit lies on key's triangle). @pre map_mutex is held if sun_map is not null.
   static void resolve_one(const Impl& s, const Eigen::Vector3f& origin, const Eigen::Vector3f& d, uint32_t key,
-                          float max_range_m, RayHit& hit, std::vector<uint32_t>& redo, std::size_t i) {
+                          float max_range_m, RayHit& hit, std::vector<uint32_t>& redo, std::size_t i,
+                          const SunShadowMap* sun_map, uint8_t* sun_answer) {
+    if (sun_map != nullptr) *sun_answer = RasterCaster::kSunAsk;
     if (key == kMissKey) {
       miss(max_range_m, hit);
       return;
@@ -358,11 +449,12 @@ struct EmbreeScene::Impl {
     hit.instance_id = kt.instance_id;
     hit.object_class = kt.object_class;
     hit.plant_id = kt.plant_id;
+    u = std::clamp(u, 0.0f, 1.0f);
+    v = std::clamp(v, 0.0f, 1.0f - u);
+    if (sun_map != nullptr) *sun_answer = s.sun_at(*sun_map, kt, u, v);
     // The geometric normal facing the ray (det = -d . (e1 x e2)), and the smooth one as finish() makes it.
     const Eigen::Vector3f ng = det < 0.0f ? Eigen::Vector3f(-kt.ng) : kt.ng;
     if (kt.smooth) {
-      u = std::clamp(u, 0.0f, 1.0f);
-      v = std::clamp(v, 0.0f, 1.0f - u);
       if (smooth_normal(kt.corner_normals, u, v, ng, d, &hit.normal_world)) return;
     }
     hit.normal_world = kt.ng_valid ? ng : Eigen::Vector3f(-d);
@@ -376,7 +468,8 @@ struct EmbreeScene::Impl {
   [[gnu::always_inline]] static void resolve_four(const Impl& s, const Eigen::Vector3f* origins,
                                                   const Eigen::Vector3f* directions, const uint32_t* keys,
                                                   float max_range_m, RayHit* hits, std::vector<uint32_t>& redo,
-                                                  std::size_t i) {
+                                                  std::size_t i, const SunShadowMap* sun_map,
+                                                  uint8_t* sun_answers) {
     const KeyTriangle* kts = s.key_triangles.data();
     // The records' first 24 words (v0, e1, e2, the corner normals, ng, the flags, the ids), one register per
     // word and lane.
@@ -478,10 +571,13 @@ struct EmbreeScene::Impl {
       _mm_storeu_ps(h + 20, r6);
       _mm_storeu_ps(h + 24, r3);
       _mm_storeu_ps(h + 28, r7);
+      if (sun_map != nullptr) s.sun_four(*sun_map, kts, keys, u, v, sun_answers);
       return;
     }
     const int smooth_ok = _mm_movemask_ps(smooth_lanes);
-    alignas(16) float out[7][4];
+    alignas(16) float out[9][4];
+    _mm_store_ps(out[7], u);
+    _mm_store_ps(out[8], v);
     _mm_store_ps(out[0], t);
     _mm_store_ps(out[1], gx);
     _mm_store_ps(out[2], gy);
@@ -491,10 +587,12 @@ struct EmbreeScene::Impl {
     _mm_store_ps(out[6], nz);
     for (std::size_t l = 0; l < 4; ++l) {
       if ((plain >> l & 1) == 0) {
-        resolve_one(s, origins[l], directions[l], keys[l], max_range_m, hits[l], redo, i + l);
+        resolve_one(s, origins[l], directions[l], keys[l], max_range_m, hits[l], redo, i + l, sun_map,
+                    sun_answers + l);
         continue;
       }
       const KeyTriangle& kt = kts[keys[l]];
+      if (sun_map != nullptr) sun_answers[l] = s.sun_at(*sun_map, kt, out[7][l], out[8][l]);
       RayHit& hit = hits[l];
       hit.hit = true;
       hit.distance_m = out[0][l];
@@ -799,10 +897,34 @@ bool EmbreeScene::rasterize(const PinholeView& view, float max_range_m, uint32_t
 }
 
 void EmbreeScene::resolve(const Eigen::Vector3f* origins_world, const Eigen::Vector3f* directions_world,
-                          const uint32_t* keys, std::size_t n, float max_range_m, RayHit* hits) const {
+                          const uint32_t* keys, std::size_t n, float max_range_m, RayHit* hits,
+                          const Eigen::Vector3f* sun_direction_world, uint8_t* sun_answers) const {
   if (!(max_range_m > 0.0f))
     throw std::invalid_argument("EmbreeScene::resolve: max_range_m must be > 0, got " + std::to_string(max_range_m));
   const Impl& s = *impl_;
+  // The sun's answers: under the lock, as the records' sun fields are written on first sight; a new
+  // generation of them where the map or the keys changed.
+  std::unique_lock<std::mutex> lock(s.map_mutex, std::defer_lock);
+  const SunShadowMap* sun_map = nullptr;
+  std::shared_ptr<SunShadowMap> map;
+  if (sun_direction_world != nullptr && n > 0) {
+    lock.lock();
+    if (s.options.raster) map = s.map_along(*this, *sun_direction_world);
+    if (map) {
+      if (s.classes_map != map || s.classes_keys != s.keys_generation || s.sun_generation == 0) {
+        if (++s.sun_generation == 0) {  // wrapped: every record's generation could match again
+          for (const Impl::KeyTriangle& t : s.key_triangles) t.sun_generation = 0;
+          s.sun_generation = 1;
+        }
+        s.classes_map = map;
+        s.classes_keys = s.keys_generation;
+      }
+      sun_map = map.get();
+    } else {
+      std::fill(sun_answers, sun_answers + n, kSunAsk);
+      lock.unlock();
+    }
+  }
   thread_local std::vector<uint32_t> redo;
   redo.clear();
   const std::size_t slots = s.key_triangles.size();
@@ -820,17 +942,21 @@ void EmbreeScene::resolve(const Eigen::Vector3f* origins_world, const Eigen::Vec
   // Four pixels a step where all four name a record (resolve_four(): the same hits as resolve_one()).
   for (; i + 4 <= n; i += 4) {
     for (std::size_t l = 0; l < 4; ++l) prefetch(i + kAhead + l);
+    uint8_t* sun = sun_map != nullptr ? sun_answers + i : nullptr;
     if (keys[i] < slots && keys[i + 1] < slots && keys[i + 2] < slots && keys[i + 3] < slots) {
-      Impl::resolve_four(s, origins_world + i, directions_world + i, keys + i, max_range_m, hits + i, redo, i);
+      Impl::resolve_four(s, origins_world + i, directions_world + i, keys + i, max_range_m, hits + i, redo, i, sun_map,
+                         sun);
     } else {
-      for (std::size_t l = 0; l < 4; ++l) Impl::resolve_one(s, origins_world[i + l], directions_world[i + l], keys[i + l],
-                                                       max_range_m, hits[i + l], redo, i + l);
+      for (std::size_t l = 0; l < 4; ++l)
+        Impl::resolve_one(s, origins_world[i + l], directions_world[i + l], keys[i + l], max_range_m, hits[i + l], redo,
+                          i + l, sun_map, sun != nullptr ? sun + l : nullptr);
     }
   }
 #endif
   for (; i < n; ++i) {
     prefetch(i + kAhead);
-    Impl::resolve_one(s, origins_world[i], directions_world[i], keys[i], max_range_m, hits[i], redo, i);
+    Impl::resolve_one(s, origins_world[i], directions_world[i], keys[i], max_range_m, hits[i], redo, i, sun_map,
+                      sun_map != nullptr ? sun_answers + i : nullptr);
   }
   if (redo.empty()) return;
   // The rest as rays, in batches.
@@ -906,35 +1032,6 @@ void EmbreeScene::occluded_parallel(const Eigen::Vector3f& direction_world, cons
     for (std::size_t k = 0; k < m; ++k) o[k] = origins_world[redo[r + k]];
     s.occlude(o, dir, m, max_range_m, b, false);
     for (std::size_t k = 0; k < m; ++k) blocked[redo[r + k]] = b[k];
-  }
-}
-
-void EmbreeScene::sun_answers(const Eigen::Vector3f& direction_world, const uint32_t* keys, const RayHit* hits,
-                              std::size_t n, uint8_t* answers) const {
-  if (n == 0) return;
-  const Impl& s = *impl_;
-  std::lock_guard<std::mutex> lock(s.map_mutex);  // held while keys are classified on first sight
-  if (!s.options.raster || !s.map_along(*this, direction_world)) {
-    std::fill(answers, answers + n, kSunAsk);
-    return;
-  }
-  if (s.classes_map != s.map || s.classes_keys != s.keys_generation) {
-    s.sun_classes.assign(s.key_triangles.size(), Impl::kUnclassified);
-    s.classes_map = s.map;
-    s.classes_keys = s.keys_generation;
-  }
-  uint8_t* c = s.sun_classes.data();
-  const std::size_t slots = s.sun_classes.size();
-  const Impl::KeyTriangle* kts = s.key_triangles.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    const uint32_t key = keys[i];
-    // A pixel resolve() cast as a ray may show another triangle than its key's: ask for it.
-    if (!(key < slots && hits[i].hit && hits[i].instance_id == kts[key].instance_id)) {
-      answers[i] = kSunAsk;
-      continue;
-    }
-    if (c[key] == Impl::kUnclassified) c[key] = s.classify(*s.map, key);
-    answers[i] = c[key];
   }
 }
 

@@ -290,6 +290,32 @@ SunShadowMap::Answer SunShadowMap::triangle(const Eigen::Vector3f& a, const Eige
   return Answer::kBlocked;
 }
 
+void SunShadowMap::triangle_points(const Eigen::Vector3f& a, const Eigen::Vector3f& b, const Eigen::Vector3f& c, int n,
+                                   float lift_m, Answer* answers) const {
+  if (n < 1) return;
+  const std::size_t count = static_cast<std::size_t>(n + 1) * static_cast<std::size_t>(n + 2) / 2;
+  const Eigen::Vector3f e1 = b - a, e2 = c - a;
+  const Eigen::Vector3f normal = e1.cross(e2);
+  const float len = normal.norm();
+  if (!(len > 0.0f) || !std::isfinite(len)) {
+    std::fill(answers, answers + count, Answer::kUnknown);
+    return;
+  }
+  Eigen::Vector3f m = normal / len;
+  if (m.dot(d_) < 0.0f) m = -m;
+  const Eigen::Vector3f lifted = a + (m + d_) * lift_m;
+  thread_local std::vector<Eigen::Vector3f> origins, normals;
+  origins.resize(count);
+  normals.assign(count, m);
+  const float step = 1.0f / static_cast<float>(n);
+  std::size_t k = 0;
+  for (int j = 0; j <= n; ++j) {
+    const Eigen::Vector3f row = lifted + e2 * (static_cast<float>(j) * step);
+    for (int i = 0; i <= n - j; ++i) origins[k++] = row + e1 * (static_cast<float>(i) * step);
+  }
+  query(origins.data(), normals.data(), count, std::numeric_limits<float>::infinity(), answers);
+}
+
 void SunShadowMap::query(const Eigen::Vector3f* origins_world, const Eigen::Vector3f* receiver_normals_world,
                          std::size_t n, float max_range_m, Answer* answers) const {
   std::size_t i = 0;

@@ -19,7 +19,8 @@
 // Visibility and shadows: by default (CameraParams::visibility = kRaster, shadow_method = kShadowMap)
 // a scene that is also a RasterCaster (raster_caster.hpp; EmbreeScene is) rasterises the view and
 // answers the sun's shadows from a shadow map (per triangle where the map knows the whole triangle lit
-// or shadowed, RasterCaster::sun_answers(), else per point); the hits are those of the rays up to float
+// or shadowed, else from the map's answers at a lattice of the triangle's points: RasterCaster::resolve()
+// with the sun; per point where neither is known); the hits are those of the rays up to float
 // rounding and ties at triangle edges, the shadows those of the rays but for edges moved by up to half a
 // texel (2 mm; ShadowMapParams::edge_margin) and occluders thinner than a texel. Other scenes, or
 // kRays, get one ray per pixel (and per lit pixel).
@@ -130,9 +131,9 @@ struct CameraParams {
   /// kRaster is ~4x faster than kRays over the default field (rasterize + resolve vs Embree rays);
   /// kRays is the reference.
   CameraVisibility visibility = CameraVisibility::kRaster;
-  /// kShadowMap answers the shadows ~5x faster than kRays over the default field, agreeing on ~98.4 % of the lit
-  /// pixels, the others at shadow edges (shadow_map.hpp; half of them answered per triangle,
-  /// RasterCaster::sun_answers()); kRays is the reference.
+  /// kShadowMap answers the shadows ~5x faster than kRays over the default field, agreeing on ~98 % of the lit
+  /// pixels, the others at shadow edges (shadow_map.hpp; ~99 % of them answered from what the scene keeps per
+  /// triangle, RasterCaster::resolve() with the sun); kRays is the reference.
   ShadowMethod shadow_method = ShadowMethod::kShadowMap;
 };
 

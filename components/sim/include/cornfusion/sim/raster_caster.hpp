@@ -52,10 +52,25 @@ class RasterCaster {
   /// same rays (the triangle intersected exactly, labels and normals as cast()), except at triangle
   /// edges, where the raster may have picked the neighbour. kRayKey rays (and rays that miss their
   /// key's triangle) are cast; kMissKey rays miss. Rays are meant to be the view's pixel rays.
-  /// @pre origins, directions, keys and hits point to n elements; directions are unit vectors.
+  /// With `sun_direction_world` (unit; null: not wanted) also the shadow along it at each hit, where the
+  /// scene knows it from what it keeps per triangle, without a query per point: sun_answers[i] =
+  /// kSunLit, kSunShadowed, or kSunAsk (ask occluded_parallel() for the point: no such knowledge, a miss,
+  /// or a ray that was cast). Where it answers lit or shadowed, occluded_parallel() for a shadow ray
+  /// lifted off that point (by up to 4 mm, as RgbdCamera does) would say the same, up to the shadow
+  /// map's tolerances.
+  /// @pre origins, directions, keys and hits (and sun_answers, with a sun direction) point to n elements;
+  ///      directions are unit vectors.
   /// @throws std::invalid_argument if max_range_m is not > 0.
   virtual void resolve(const Eigen::Vector3f* origins_world, const Eigen::Vector3f* directions_world,
-                       const uint32_t* keys, std::size_t n, float max_range_m, RayHit* hits) const = 0;
+                       const uint32_t* keys, std::size_t n, float max_range_m, RayHit* hits,
+                       const Eigen::Vector3f* sun_direction_world, uint8_t* sun_answers) const = 0;
+  void resolve(const Eigen::Vector3f* origins_world, const Eigen::Vector3f* directions_world, const uint32_t* keys,
+               std::size_t n, float max_range_m, RayHit* hits) const {
+    resolve(origins_world, directions_world, keys, n, max_range_m, hits, nullptr, nullptr);
+  }
+  static constexpr uint8_t kSunLit = 0;
+  static constexpr uint8_t kSunShadowed = 1;
+  static constexpr uint8_t kSunAsk = 2;
 
   /// Shadow rays that all run along `direction_world` (unit): blocked[i] as RayCaster::occluded()
   /// would say for origins_world[i], answered from a shadow map of the scene along that direction
@@ -68,18 +83,6 @@ class RasterCaster {
                                  const Eigen::Vector3f* receiver_normals_world, std::size_t n, float max_range_m,
                                  uint8_t* blocked) const = 0;
 
-  /// What the shadow along `direction_world` (unit) is on the whole triangle each of n resolved pixels
-  /// shows, where the scene knows it without a point: answers[i] = kSunLit (every point of the triangle
-  /// lit), kSunShadowed (every point in shadow) or kSunAsk (ask occluded_parallel() for the point: a
-  /// shadow edge nearby, no such knowledge, or hits[i] is not on keys[i]'s triangle). Where it answers
-  /// lit or shadowed, occluded_parallel() for a shadow ray lifted off that triangle (by up to 4 mm, as
-  /// RgbdCamera does) would say the same, up to the shadow map's tolerances.
-  /// @pre keys and hits are rasterize()'s keys and resolve()'s hits of the same n pixels.
-  virtual void sun_answers(const Eigen::Vector3f& direction_world, const uint32_t* keys, const RayHit* hits,
-                           std::size_t n, uint8_t* answers) const = 0;
-  static constexpr uint8_t kSunLit = 0;
-  static constexpr uint8_t kSunShadowed = 1;
-  static constexpr uint8_t kSunAsk = 2;
 };
 
 }  // namespace cornfusion::sim

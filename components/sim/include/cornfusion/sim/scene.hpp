@@ -62,7 +62,8 @@ struct EmbreeSceneOptions {
 /// The raster skips the back faces of meshes marked TriangleMesh::outward_closed (mesh_stalk()'s).
 ///
 /// Thread safety: cast(), occluded(), rasterize(), resolve() and occluded_parallel() may run
-/// concurrently from several threads; update_object() and prepare_shadow_map() must not run
+/// concurrently from several threads (resolve() calls with a sun direction take turns on a lock);
+/// update_object() and prepare_shadow_map() must not run
 /// concurrently with anything else on the same scene.
 class EmbreeScene final : public RayCaster, public RasterCaster {
  public:
@@ -101,8 +102,20 @@ class EmbreeScene final : public RayCaster, public RasterCaster {
   /// float) and reported as cast() would; kRayKey rays, and rays that miss their triangle by more than
   /// rounding, are cast.
   /// @throws std::invalid_argument if max_range_m is not > 0 (NaN included).
+  /// With a sun direction, from the map along it (the one occluded_parallel() uses; built here if there is
+  /// none yet), per raster key, on the first pixel that shows it after the map or the raster changed:
+  /// SunShadowMap::triangle() (lit or shadowed everywhere); where that is unsure (a shadow edge nearby),
+  /// with edge_margin 0.5 and triangles of at most 17 lattice steps of 0.5 texel (else of 1 texel), the
+  /// map's answers at a triangular lattice of its points (SunShadowMap::triangle_points(), shadow rays
+  /// lifted 2.5 mm: the camera's lift at 5 m), and a pixel takes the answer of the lattice point nearest to
+  /// it; else kSunAsk. Kept in the key's record (~3-6 k instructions per key on first sight, ~0.2 s over the
+  /// default field's first view; then ~15 a pixel, four pixels a step).
+  /// kSunAsk everywhere without a raster or a map for that direction. Calls with a sun direction hold a
+  /// lock (they run one at a time).
   void resolve(const Eigen::Vector3f* origins_world, const Eigen::Vector3f* directions_world, const uint32_t* keys,
-               std::size_t n, float max_range_m, RayHit* hits) const override;
+               std::size_t n, float max_range_m, RayHit* hits, const Eigen::Vector3f* sun_direction_world,
+               uint8_t* sun_answers) const override;
+  using RasterCaster::resolve;
 
   /// See RasterCaster::occluded_parallel(). With options.shadow_map.texel_m > 0 the first direction
   /// asked (or the one given to prepare_shadow_map()) gets a SunShadowMap, built on that call; rays
@@ -111,13 +124,6 @@ class EmbreeScene final : public RayCaster, public RasterCaster {
   void occluded_parallel(const Eigen::Vector3f& direction_world, const Eigen::Vector3f* origins_world,
                          const Eigen::Vector3f* receiver_normals_world, std::size_t n, float max_range_m,
                          uint8_t* blocked) const override;
-
-  /// See RasterCaster::sun_answers(): per raster key, SunShadowMap::triangle() of the map along
-  /// `direction_world` (the one occluded_parallel() uses; built here if there is none yet), computed
-  /// for every key on the first call after the map or the raster changed (~0.1 s over the default
-  /// field); kSunAsk everywhere without a raster or a map for that direction.
-  void sun_answers(const Eigen::Vector3f& direction_world, const uint32_t* keys, const RayHit* hits, std::size_t n,
-                   uint8_t* answers) const override;
 
   /// (Re)builds the shadow map for `direction_world` now (~0.13 s over the default field at 4 mm).
   /// No-op if options.shadow_map.texel_m is 0.

@@ -18,6 +18,8 @@
 // Over the default field (4 mm texels, default sun, edge_margin 0.5: never unknown but for oblique
 // receivers) the answers agree with the camera's shadow rays on ~98.4 % (~95 % of the others lie within
 // 6 mm of a shadow edge); with edge_margin 0.25 ~6 % come back unknown and the rest agree on ~99.6 %.
+// triangle() answers a whole triangle at once where it can, triangle_points() a lattice of its points (what
+// EmbreeScene keeps per raster triangle for the camera's pixels: RasterCaster::resolve() with the sun).
 #pragma once
 
 #include <cstddef>
@@ -110,6 +112,14 @@ class SunShadowMap {
   /// cos < min_receiver_cos: then ask query() per point. Shadow rays are assumed long enough to leave
   /// the map's box. Cost: ~25 lines for a 1 cm triangle at 4 mm texels.
   Answer triangle(const Eigen::Vector3f& a, const Eigen::Vector3f& b, const Eigen::Vector3f& c) const;
+
+  /// query() at the (n + 1)(n + 2) / 2 lattice points a + (i / n)(b - a) + (j / n)(c - a), i + j <= n, in
+  /// the order j = 0 .. n, then i = 0 .. n - j, each for a shadow ray from the point lifted lift_m along the
+  /// triangle's normal on the side facing the direction and lift_m along the direction (as RgbdCamera
+  /// lifts its shadow rays), that normal as the receiver's and rays long enough to leave the box. All
+  /// kUnknown for a degenerate triangle or n < 1. @pre answers points to (n + 1)(n + 2) / 2 elements.
+  void triangle_points(const Eigen::Vector3f& a, const Eigen::Vector3f& b, const Eigen::Vector3f& c, int n,
+                       float lift_m, Answer* answers) const;
 
   /// query() for n origins at once (faster; the same answers). @pre the arrays point to n elements.
   void query(const Eigen::Vector3f* origins_world, const Eigen::Vector3f* receiver_normals_world, std::size_t n,
