@@ -320,8 +320,9 @@ struct EmbreeScene::Impl {
     t.sun_word = whole == SunShadowMap::Answer::kFree      ? RasterCaster::kSunLit
                  : whole == SunShadowMap::Answer::kBlocked ? RasterCaster::kSunShadowed
                                                            : RasterCaster::kSunAsk;
-    // A shadow edge nearby: a lattice blended per pixel is an interpolated map (edge_margin 0.5); a smaller
-    // margin asks for the exact band around the edges, per point.
+    // A shadow edge nearby: the map's answers at a lattice, each pixel taking its nearest point's, are an
+    // interpolated map's answers to within the lattice spacing (edge_margin 0.5); a smaller margin asks for
+    // the exact band around the edges, per point.
     if (whole != SunShadowMap::Answer::kUnknown || options.shadow_map.edge_margin < 0.5f) return;
     const float longest = std::max({t.e1.norm(), t.e2.norm(), (t.e2 - t.e1).norm()});
     float steps = std::ceil(longest / (kLatticeSpacingTexels * options.shadow_map.texel_m));

@@ -108,7 +108,7 @@ class EmbreeScene final : public RayCaster, public RasterCaster {
   /// with edge_margin 0.5 and triangles of at most 17 lattice steps of 0.5 texel (else of 1 texel), the
   /// map's answers at a triangular lattice of its points (SunShadowMap::triangle_points(), shadow rays
   /// lifted 2.5 mm: the camera's lift at 5 m), and a pixel takes the answer of the lattice point nearest to
-  /// it; else kSunAsk. Kept in the key's record (~3-6 k instructions per key on first sight, ~0.2 s over the
+  /// it; else kSunAsk. Kept in the key's record (~2-10 k instructions per key on first sight, ~0.2 s over the
   /// default field's first view; then ~15 a pixel, four pixels a step).
   /// kSunAsk everywhere without a raster or a map for that direction. Calls with a sun direction hold a
   /// lock (they run one at a time).
