@@ -25,6 +25,8 @@
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
+#include "cornfusion/runtime/shm_cleanup.hpp"
+
 namespace cornfusion::runtime::detail {
 namespace {
 
@@ -267,6 +269,15 @@ DdsParticipant::DdsParticipant(const DdsOptions& options, const std::string& pro
   auto& transport = pqos.transport();
   transport.use_builtin_transports = false;
   if (options.transport == DdsOptions::Transport::kShmUdp) {
+    // Segments that processes which died left in /dev/shm (64 MB of RAM each): once per process, before
+    // this one adds its own.
+    static std::once_flag cleaned;
+    std::call_once(cleaned, [this] {
+      const StaleShmSegments stale = remove_stale_shm_segments();
+      if (stale.removed > 0)
+        impl_->logger.info("removed " + std::to_string(stale.removed) + " stale Fast DDS shared-memory segment(s) (" +
+                           std::to_string(stale.bytes >> 20) + " MB) that processes which died had left in /dev/shm");
+    });
     auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
     shm->segment_size(options.shm_segment_mb * 1024u * 1024u);
     transport.user_transports.push_back(shm);

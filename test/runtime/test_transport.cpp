@@ -4,14 +4,20 @@
 #include <gtest/gtest.h>
 
 #include <sys/types.h>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <numeric>
 #include <string>
 
 #include "cornfusion/runtime/container.hpp"
+#include "cornfusion/runtime/shm_cleanup.hpp"
 #include "subprocess.hpp"
 #include "tf2_msgs/msg/TFMessage.h"
 #include "toys.hpp"
@@ -338,6 +344,59 @@ TEST(Transport, GraphCheckReportsUnconnectedInput) {
   ASSERT_EQ(report.unconnected_inputs.size(), 1u);
   EXPECT_NE(report.unconnected_inputs[0].find("/nobody/publishes"), std::string::npos);
   EXPECT_NE(report.unconnected_inputs[0].find("/toy/sink"), std::string::npos);
+}
+
+// Segments whose owner died are removed; a live owner's (its lock held), a young one (its owner may be about
+// to lock it), ports and other files stay.
+TEST(Transport, StaleShmSegmentsAreRemovedAndLiveOnesKept) {
+  char tmpl[] = "/tmp/cornfusion_shm_XXXXXX";
+  ASSERT_NE(::mkdtemp(tmpl), nullptr);
+  const std::string dir = tmpl;
+  auto make = [&](const std::string& name, std::size_t bytes, bool old) {
+    const std::string path = dir + "/" + name;
+    std::FILE* f = std::fopen(path.c_str(), "wb");
+    ASSERT_NE(f, nullptr);
+    const std::string data(bytes, 'x');
+    std::fwrite(data.data(), 1, data.size(), f);
+    std::fclose(f);
+    if (old) {
+      const timespec times[2] = {{std::time(nullptr) - 3600, 0}, {std::time(nullptr) - 3600, 0}};
+      ASSERT_EQ(::utimensat(AT_FDCWD, path.c_str(), times, 0), 0);
+    }
+  };
+  auto exists = [&](const std::string& name) { return ::access((dir + "/" + name).c_str(), F_OK) == 0; };
+  const std::string dead = "fastrtps_0123456789abcdef", live = "fastrtps_fedcba9876543210", young = "fastrtps_00112233445566ff";
+  for (const std::string& n : {dead, live}) {
+    make(n, 4096, true);
+    make(n + "_el", 0, true);
+  }
+  make(young, 4096, false);
+  make(young + "_el", 0, false);
+  make("fastrtps_port7411", 100, true);
+  make("fastrtps_port7411_el", 0, true);
+  make("fastrtps_xyz_el", 0, true);  // not a segment's lock file
+  // The live owner holds its lock (another open file description, as another process would).
+  const int held = ::open((dir + "/" + live + "_el").c_str(), O_RDONLY);
+  ASSERT_GE(held, 0);
+  ASSERT_EQ(::flock(held, LOCK_EX | LOCK_NB), 0);
+
+  const runtime::StaleShmSegments removed = runtime::remove_stale_shm_segments(dir, 10.0);
+  EXPECT_EQ(removed.removed, 1u);
+  EXPECT_EQ(removed.bytes, 4096u);
+  EXPECT_FALSE(exists(dead));
+  EXPECT_FALSE(exists(dead + "_el"));
+  for (const std::string& n : {live, live + "_el", young, young + "_el", std::string("fastrtps_port7411"),
+                               std::string("fastrtps_port7411_el"), std::string("fastrtps_xyz_el")})
+    EXPECT_TRUE(exists(n)) << n;
+  // Once its owner is gone the live one goes too; a missing directory is no error.
+  ::close(held);
+  EXPECT_EQ(runtime::remove_stale_shm_segments(dir, 10.0).removed, 1u);
+  EXPECT_FALSE(exists(live));
+  EXPECT_EQ(runtime::remove_stale_shm_segments(dir + "/missing", 10.0).removed, 0u);
+  for (const std::string& n : {young, young + "_el", std::string("fastrtps_port7411"), std::string("fastrtps_port7411_el"),
+                               std::string("fastrtps_xyz_el")})
+    ::unlink((dir + "/" + n).c_str());
+  ::rmdir(dir.c_str());
 }
 
 }  // namespace
