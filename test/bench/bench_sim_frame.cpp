@@ -8,7 +8,9 @@
 // default trajectory. On a shared VM the steal time counts as the thread's CPU time: the minima are
 // closer to an idle machine, the medians are what the run gave; compare ratios within one run.
 // Usage: bench_sim_frame [rounds (default 3)] [--leaf-points N] [--leaf-half-samples N] [--soil-cell M]
-//        [--stalk-sides N] [--rows-per-side N] [--edge-margin X]
+//        [--stalk-sides N] [--rows-per-side N] [--edge-margin X] [--checksum]
+// --checksum prints a hash (FNV-1a) of each camera path's images at every pose of the first round: two builds
+// (SSE2 and CORNFUSION_SIM_NO_SIMD, say) that print the same checksums rendered the same frames bit for bit.
 // The options are experiments, not the simulator's defaults: coarser meshes everywhere (FieldParams::
 // leaf_centreline_points, MeshParams::leaf_half_samples, FieldParams::soil_cell_m, MeshParams::stalk_sides;
 // an upper bound of what a level of detail in the camera raster could save), fewer rows (FieldParams::
@@ -19,6 +21,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <random>
 #include <stdexcept>
@@ -78,6 +81,7 @@ int main(int argc, char** argv) {
   cs::EmbreeSceneOptions so;
   so.build_threads = 1;
   std::string variant;
+  bool checksum = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const bool has_value = i + 1 < argc;
@@ -93,6 +97,9 @@ int main(int argc, char** argv) {
       fp.rows_per_side = std::atoi(argv[++i]);
     } else if (a == "--edge-margin" && has_value) {
       so.shadow_map.edge_margin = static_cast<float>(std::atof(argv[++i]));
+    } else if (a == "--checksum") {
+      checksum = true;
+      continue;
     } else if (!a.empty() && a[0] != '-') {
       rounds = std::max(1, std::atoi(a.c_str()));
       continue;
@@ -137,7 +144,7 @@ int main(int argc, char** argv) {
   for (int k = 0; k < 12; ++k) times.push_back(2.0 * k);
 
   // ---- camera frames ------------------------------------------------------------------------------
-  auto camera = [&](cs::CameraVisibility vis, cs::ShadowMethod sm, bool shadows) {
+  auto camera = [&](cs::CameraVisibility vis, cs::ShadowMethod sm, bool shadows, const char* path) {
     cs::CameraParams cp;
     cp.visibility = vis;
     cp.shadow_method = sm;
@@ -152,17 +159,26 @@ int main(int argc, char** argv) {
         const double a = thread_cpu_ms();
         const cs::RgbdFrame f = cam.render(scene, T, light, rng);
         ms.push_back(thread_cpu_ms() - a);
+        if (checksum && r == 0) {
+          uint64_t h = 1469598103934665603ull;  // FNV-1a of the frame's images
+          for (const cv::Mat* m : {&f.rgb8, &f.depth_mm, &f.instance_id, &f.object_class, &f.true_depth_m}) {
+            const cv::Mat c = m->isContinuous() ? *m : m->clone();
+            const auto* b = c.ptr<uint8_t>(0);
+            for (std::size_t i = 0; i < c.total() * c.elemSize(); ++i) h = (h ^ b[i]) * 1099511628211ull;
+          }
+          std::printf("  %s, pose t = %4.1f s: checksum %016llx\n", path, t, static_cast<unsigned long long>(h));
+        }
       }
     }
     return stat_of(ms);
   };
   using V = cs::CameraVisibility;
   using S = cs::ShadowMethod;
-  const Stat cam_base = camera(V::kRays, S::kRays, true);
-  const Stat cam_rays_noshadow = camera(V::kRays, S::kRays, false);
-  const Stat cam_raster_rays = camera(V::kRaster, S::kRays, true);
-  const Stat cam_raster_noshadow = camera(V::kRaster, S::kRays, false);
-  const Stat cam_fast = camera(V::kRaster, S::kShadowMap, true);
+  const Stat cam_base = camera(V::kRays, S::kRays, true, "rays + shadow rays");
+  const Stat cam_rays_noshadow = camera(V::kRays, S::kRays, false, "rays, no shadows");
+  const Stat cam_raster_rays = camera(V::kRaster, S::kRays, true, "raster + shadow rays");
+  const Stat cam_raster_noshadow = camera(V::kRaster, S::kRays, false, "raster, no shadows");
+  const Stat cam_fast = camera(V::kRaster, S::kShadowMap, true, "raster + shadow map");
   std::printf("camera 640x480 frame (ratio: baseline / this)\n");
   print_row("Embree rays + shadow rays (baseline)", cam_base, cam_base.median);
   print_row("Embree rays, no shadows", cam_rays_noshadow, cam_base.median);
@@ -203,6 +219,17 @@ int main(int argc, char** argv) {
       ms_cast.push_back(thread_cpu_ms() - a);
       for (std::size_t i = 0; i < n; ++i) same_id += by_raster[i].instance_id == by_rays[i].instance_id;
       px += n;
+      if (checksum) {
+        uint64_t hk = 1469598103934665603ull, hh = hk;
+        for (uint32_t k : keys) hk = (hk ^ k) * 1099511628211ull;
+        for (const cs::RayHit& h : by_raster) {
+          uint32_t w[8];
+          std::memcpy(w, &h, sizeof w);
+          for (uint32_t x : w) hh = (hh ^ x) * 1099511628211ull;
+        }
+        std::printf("  rasterize(), pose t = %4.1f s: keys %016llx, resolve() hits %016llx\n", t,
+                    static_cast<unsigned long long>(hk), static_cast<unsigned long long>(hh));
+      }
       // The camera's shadow rays of this view (lit side of every hit), through rays and the map.
       std::vector<Eigen::Vector3f> so_, m_;
       for (std::size_t i = 0; i < n; ++i) {

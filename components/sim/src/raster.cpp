@@ -157,7 +157,8 @@ inline bool setup_triangle(const float* X, const float* Y, const float* Z, uint3
   const Vertex va = load(a), vb = load(b), vd = load(d);
   const __m128 nrm = cross_f(_mm_sub_ps(vb.f, va.f), _mm_sub_ps(vd.f, va.f));
   const __m128 prod = _mm_mul_ps(nrm, va.f);
-  const __m128 det4 = _mm_add_ss(_mm_add_ss(prod, _mm_shuffle_ps(prod, prod, 1)), _mm_movehl_ps(prod, prod));
+  // Eigen's order for a 3-vector dot product: x + (y + z).
+  const __m128 det4 = _mm_add_ss(prod, _mm_add_ss(_mm_shuffle_ps(prod, prod, 1), _mm_movehl_ps(prod, prod)));
   const float det = _mm_cvtss_f32(det4);
   if (!(det != 0.0f) || !std::isfinite(det)) return false;
   // sign * c: the sign bit flipped where det < 0 (exact, as the product with -1 is).
