@@ -21,7 +21,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <fstream>
 #include <random>
 #include <stdexcept>
@@ -38,6 +37,7 @@
 #include "cornfusion/sim/trajectory.hpp"
 
 #include "bench_machine.hpp"
+#include "frame_checksum.hpp"
 
 namespace cs = cornfusion::sim;
 
@@ -159,15 +159,9 @@ int main(int argc, char** argv) {
         const double a = thread_cpu_ms();
         const cs::RgbdFrame f = cam.render(scene, T, light, rng);
         ms.push_back(thread_cpu_ms() - a);
-        if (checksum && r == 0) {
-          uint64_t h = 1469598103934665603ull;  // FNV-1a of the frame's images
-          for (const cv::Mat* m : {&f.rgb8, &f.depth_mm, &f.instance_id, &f.object_class, &f.true_depth_m}) {
-            const cv::Mat c = m->isContinuous() ? *m : m->clone();
-            const auto* b = c.ptr<uint8_t>(0);
-            for (std::size_t i = 0; i < c.total() * c.elemSize(); ++i) h = (h ^ b[i]) * 1099511628211ull;
-          }
-          std::printf("  %s, pose t = %4.1f s: checksum %016llx\n", path, t, static_cast<unsigned long long>(h));
-        }
+        if (checksum && r == 0)
+          std::printf("  %s, pose t = %4.1f s: checksum %016llx\n", path, t,
+                      static_cast<unsigned long long>(cornfusion::bench::frame_checksum(f)));
       }
     }
     return stat_of(ms);
@@ -220,15 +214,9 @@ int main(int argc, char** argv) {
       for (std::size_t i = 0; i < n; ++i) same_id += by_raster[i].instance_id == by_rays[i].instance_id;
       px += n;
       if (checksum) {
-        uint64_t hk = 1469598103934665603ull, hh = hk;
-        for (uint32_t k : keys) hk = (hk ^ k) * 1099511628211ull;
-        for (const cs::RayHit& h : by_raster) {
-          uint32_t w[8];
-          std::memcpy(w, &h, sizeof w);
-          for (uint32_t x : w) hh = (hh ^ x) * 1099511628211ull;
-        }
         std::printf("  rasterize(), pose t = %4.1f s: keys %016llx, resolve() hits %016llx\n", t,
-                    static_cast<unsigned long long>(hk), static_cast<unsigned long long>(hh));
+                    static_cast<unsigned long long>(cornfusion::bench::fnv1a(keys.data(), keys.size() * sizeof(keys[0]))),
+                    static_cast<unsigned long long>(cornfusion::bench::hits_checksum(by_raster.data(), by_raster.size())));
       }
       // The camera's shadow rays of this view (lit side of every hit), through rays and the map.
       std::vector<Eigen::Vector3f> so_, m_;

@@ -12,28 +12,20 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <string>
 #include <vector>
 
+#include "bench_machine.hpp"
 #include "cornfusion/sim/scene.hpp"
 #include "cornfusion/sim/simulation.hpp"
+#include "frame_checksum.hpp"
 
 namespace {
 
-double thread_cpu_s() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
+using cornfusion::bench::cpu_model;
+using cornfusion::bench::load_average;
 
-std::string cpu_model() {
-  std::ifstream f("/proc/cpuinfo");
-  for (std::string line; std::getline(f, line);) {
-    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-  }
-  return "?";
-}
+double thread_cpu_s() { return 1e-3 * cornfusion::bench::thread_cpu_ms(); }
 
 }  // namespace
 
@@ -51,14 +43,9 @@ int main(int argc, char** argv) {
       sim_seconds = std::atof(argv[i]);
     }
   }
-  double load[3] = {0, 0, 0};
-  if (FILE* f = std::fopen("/proc/loadavg", "r")) {
-    if (std::fscanf(f, "%lf %lf %lf", &load[0], &load[1], &load[2]) != 3) load[0] = -1;
-    std::fclose(f);
-  }
   std::printf("bench_sim_rig: scenario drive, %.1f sim s, one thread, thread CPU time%s\n", sim_seconds,
               truth ? ", per-object truth every 3rd frame" : "");
-  std::printf("machine: %s, load average %.2f %.2f %.2f\n", cpu_model().c_str(), load[0], load[1], load[2]);
+  std::printf("machine: %s, load average %s\n", cpu_model().c_str(), load_average().c_str());
 
   cornfusion::sim::SimulationParams p;  // drive: the defaults
   const double t_build0 = thread_cpu_s();
@@ -77,14 +64,8 @@ int main(int argc, char** argv) {
     camera_s += frame_ms.back() / 1e3;
     ++frames;
     if (checksum) {
-      uint64_t h = 1469598103934665603ull;
-      for (const cv::Mat* m : {&shot.frame.rgb8, &shot.frame.depth_mm, &shot.frame.instance_id, &shot.frame.object_class,
-                               &shot.frame.true_depth_m}) {
-        const cv::Mat c = m->isContinuous() ? *m : m->clone();
-        const auto* b = c.ptr<uint8_t>(0);
-        for (std::size_t i = 0; i < c.total() * c.elemSize(); ++i) h = (h ^ b[i]) * 1099511628211ull;
-      }
-      std::printf("  frame %lld checksum %016llx\n", static_cast<long long>(k), static_cast<unsigned long long>(h));
+      std::printf("  frame %lld checksum %016llx\n", static_cast<long long>(k),
+                  static_cast<unsigned long long>(cornfusion::bench::frame_checksum(shot.frame)));
     }
     if (truth && k % 3 == 0) {
       const double t1 = thread_cpu_s();
