@@ -440,6 +440,26 @@ TEST(SimShadowMap, AgreesWithShadowRaysOnTheDefaultField) {
   for (double t : {0.0, 21.0}) EXPECT_GE(shadow_agreement(scene, view_of(cam, camera_pose(t)), sun), 0.99) << "t " << t;
 }
 
+/// A view's pixel rays, rasterised and resolved with the sun's answers (RgbdCamera's path).
+struct SunView {
+  std::vector<Eigen::Vector3f> o, d;
+  std::vector<uint32_t> keys;
+  std::vector<RayHit> hits;
+  std::vector<uint8_t> answers;  ///< resolve()'s sun answers
+  bool rasterized = false;       ///< rasterize() succeeded (else the rest is unspecified)
+};
+
+SunView resolve_with_sun(const EmbreeScene& scene, const PinholeView& view, const Eigen::Vector3f& sun) {
+  SunView v;
+  pixel_rays(view, &v.o, &v.d);
+  v.keys.resize(v.o.size());
+  v.hits.resize(v.o.size());
+  v.answers.resize(v.o.size());
+  v.rasterized = scene.rasterize(view, 50.0f, v.keys.data());
+  scene.resolve(v.o.data(), v.d.data(), v.keys.data(), v.o.size(), 50.0f, v.hits.data(), &sun, v.answers.data());
+  return v;
+}
+
 /// The camera's shadow answers for a view's lit hits (RgbdCamera's path: resolve()'s sun answers where the
 /// scene knows them from the hit's triangle, occluded_parallel() for the rest) against shadow rays.
 struct SunAgreement {
@@ -451,13 +471,12 @@ struct SunAgreement {
 };
 
 SunAgreement sun_agreement(const EmbreeScene& scene, const PinholeView& view, const Eigen::Vector3f& sun) {
-  std::vector<Eigen::Vector3f> o, d;
-  pixel_rays(view, &o, &d);
-  std::vector<uint32_t> keys(o.size());
-  EXPECT_TRUE(scene.rasterize(view, 50.0f, keys.data()));
-  std::vector<RayHit> hits(o.size());
-  std::vector<uint8_t> known(o.size());
-  scene.resolve(o.data(), d.data(), keys.data(), o.size(), 50.0f, hits.data(), &sun, known.data());
+  const SunView v = resolve_with_sun(scene, view, sun);
+  EXPECT_TRUE(v.rasterized);
+  const std::vector<Eigen::Vector3f>& o = v.o;
+  const std::vector<Eigen::Vector3f>& d = v.d;
+  const std::vector<RayHit>& hits = v.hits;
+  const std::vector<uint8_t>& known = v.answers;
   std::vector<Eigen::Vector3f> so, normals;
   std::vector<uint8_t> answer_known;
   Eigen::Vector3f origin, normal;
@@ -682,14 +701,12 @@ TEST(SimShadowMap, LatticeAnswersFollowAShadowEdgeAcrossTriangles) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
   T.translation() = Eigen::Vector3d(-0.1, 0.1, 0.5);
-  const PinholeView view = small_view(T, 160, 120);
-  std::vector<Eigen::Vector3f> o, d;
-  pixel_rays(view, &o, &d);
-  std::vector<uint32_t> keys(o.size());
-  ASSERT_TRUE(scene.rasterize(view, 50.0f, keys.data()));
-  std::vector<RayHit> hits(o.size());
-  std::vector<uint8_t> answers(o.size());
-  scene.resolve(o.data(), d.data(), keys.data(), o.size(), 50.0f, hits.data(), &sun, answers.data());
+  const SunView v = resolve_with_sun(scene, small_view(T, 160, 120), sun);
+  ASSERT_TRUE(v.rasterized);
+  const std::vector<Eigen::Vector3f>& o = v.o;
+  const std::vector<Eigen::Vector3f>& d = v.d;
+  const std::vector<RayHit>& hits = v.hits;
+  const std::vector<uint8_t>& answers = v.answers;
   std::size_t floor = 0, asked = 0, near_edge_known = 0, wrong = 0;
   for (std::size_t i = 0; i < o.size(); ++i) {
     if (!hits[i].hit || hits[i].instance_id != 1) continue;
