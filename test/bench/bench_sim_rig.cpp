@@ -52,6 +52,8 @@ int main(int argc, char** argv) {
   cornfusion::sim::Simulation sim(p);
   std::printf("field + scene: %zu plants, %zu triangles, built in %.0f ms\n", sim.field().plants.size(),
               sim.scene().triangle_count(), 1e3 * (thread_cpu_s() - t_build0));
+  std::printf("camera stand-ins: %zu objects (largest error %.2f mm)\n", sim.scene().stand_in_count(),
+              1e3 * sim.scene().stand_in_max_error_m());
 
   const auto end_ns = static_cast<int64_t>(sim_seconds * 1e9);
   double camera_s = 0, lidar_s = 0, imu_s = 0, truth_s = 0;

@@ -794,5 +794,226 @@ TEST(SimShadowMap, UpdateObjectKeepsRasterAndMapInStep) {
   for (const RayHit& h : hits) ASSERT_NE(h.instance_id, hidden);
 }
 
+// ---- camera stand-ins (coarser meshes for far views) ---------------------------------------------------
+
+TEST(SimStandIn, MaxVertexDistanceIsTheDistanceToTheSurface) {
+  const TriangleMesh tri = mesh_of({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{0, 1, 2}}, 1);
+  // Above the face, beyond an edge (the hypotenuse), beyond a corner: 0.3, sqrt(2) * 0.5 - ..., exact.
+  const std::vector<std::pair<Eigen::Vector3f, double>> cases{
+      {{0.2f, 0.2f, 0.3f}, 0.3},
+      {{1.0f, 1.0f, 0.0f}, std::sqrt(0.5)},  // nearest: the hypotenuse's midpoint (0.5, 0.5, 0)
+      {{-0.3f, -0.4f, 0.0f}, 0.5},           // nearest: corner (0, 0, 0)
+      {{0.5f, -0.2f, 0.1f}, std::sqrt(0.05)}};
+  for (const auto& [p, want] : cases) {
+    TriangleMesh point;
+    point.vertices_world = {p};
+    EXPECT_NEAR(max_vertex_distance_m(point, tri), want, 1e-6) << p.transpose();
+  }
+  TriangleMesh two;
+  two.vertices_world = {{0.2f, 0.2f, 0.3f}, {0.2f, 0.2f, -0.1f}};
+  EXPECT_NEAR(max_vertex_distance_m(two, tri), 0.3, 1e-6);  // the largest of the two
+  EXPECT_EQ(max_vertex_distance_m(TriangleMesh{}, tri), 0.0);
+  EXPECT_TRUE(std::isinf(max_vertex_distance_m(tri, TriangleMesh{})));
+}
+
+TEST(SimStandIn, LeafAndStalkStandInsAreCoarserMeshesOfTheSameSurface) {
+  const Field& field = default_field();
+  std::size_t fine = 0, coarse = 0, leaves = 0;
+  double worst = 0.0;
+  for (const Plant& plant : field.plants) {
+    for (const Leaf& leaf : plant.leaves) {
+      const TriangleMesh m = mesh_leaf(leaf, plant.plant_id);
+      const TriangleMesh st = mesh_leaf_stand_in(leaf, plant.plant_id);
+      ASSERT_NO_THROW(st.check());
+      fine += m.triangle_count();
+      coarse += st.triangle_count();
+      ++leaves;
+      // Same labels; its vertices are the leaf's own (0 from its surface); the leaf's lie near it.
+      for (std::size_t k = 0; k < st.triangle_count(); ++k) {
+        ASSERT_EQ(st.instance_ids[k], leaf.instance_id);
+        ASSERT_EQ(st.object_classes[k], kClassLeaf);
+        ASSERT_EQ(st.plant_ids[k], plant.plant_id);
+      }
+      EXPECT_LT(max_vertex_distance_m(st, m), 1e-6);
+      worst = std::max(worst, max_vertex_distance_m(m, st));
+    }
+    // A stalk's: every second vertex of each ring, so the ring's others lie r (1 - cos 30 deg) inside it.
+    const TriangleMesh s = mesh_stalk(plant.stalk, plant.plant_id);
+    const TriangleMesh ss = mesh_stalk_stand_in(plant.stalk, plant.plant_id);
+    EXPECT_EQ(ss.outward_closed, s.outward_closed);
+    EXPECT_LT(ss.triangle_count(), s.triangle_count() * 6 / 10);
+    EXPECT_LT(max_vertex_distance_m(ss, s), 1e-6);
+    const double r_max = *std::max_element(plant.stalk.radius_m.begin(), plant.stalk.radius_m.end());
+    EXPECT_LE(max_vertex_distance_m(s, ss), r_max * (1.0 - std::cos(3.14159265358979 / 6.0)) + 1e-6);
+  }
+  std::printf("%zu leaves: %zu triangles, stand-ins %zu; largest vertex distance %.2f mm\n", leaves, fine, coarse, 1e3 * worst);
+  EXPECT_LT(coarse * 10, fine * 3);  // ~4x fewer
+  EXPECT_GT(worst, 1e-4);            // really coarser
+  EXPECT_LT(worst, 0.02);
+  MeshParams odd;
+  odd.stalk_sides = 7;
+  EXPECT_TRUE(mesh_stalk_stand_in(field.plants[0].stalk, 1, odd).empty());
+}
+
+/// A 1 m x 1 m floor of 2 x 20 x 20 triangles at height z (a sheet, instance 1), in front of a camera looking
+/// down from (0, 0, h), and the same floor as two triangles `drop` lower.
+TriangleMesh floor_grid(float z, int n) {
+  std::vector<Eigen::Vector3f> v;
+  std::vector<std::array<uint32_t, 3>> t;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) v.emplace_back(-0.5f + static_cast<float>(i) / static_cast<float>(n), -0.5f + static_cast<float>(j) / static_cast<float>(n), z);
+  const auto at = [n](int i, int j) { return static_cast<uint32_t>(j * (n + 1) + i); };
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) {
+      t.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+      t.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+    }
+  }
+  return mesh_of(v, t, 1);
+}
+
+/// Optical frame looking straight down (-z world) from height h over the origin.
+Eigen::Isometry3d looking_down(double h) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(3.14159265358979, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0, 0, h);
+  return T;
+}
+
+TEST(SimStandIn, TheRasterDrawsTheStandInExactlyWhereItsErrorIsBelowHalfAPixel) {
+  const TriangleMesh fine = floor_grid(0.0f, 20), coarse = floor_grid(-0.004f, 1);
+  TriangleRaster r;
+  r.set_object(0, fine.vertices_world, fine.triangles);
+  constexpr float kError = 0.004f;
+  r.set_stand_in(0, coarse.vertices_world, coarse.triangles, false, kError);
+  r.commit();
+  ASSERT_EQ(r.slot_count(), fine.triangle_count() + coarse.triangle_count());
+  // Switch distance: error * f / 0.5 px, from the camera to the object's box (its top face at z = 0).
+  const PinholeView probe = small_view(looking_down(1.0));
+  const double f = std::max(probe.fx_px, probe.fy_px);
+  const double d_switch = static_cast<double>(kError) * f / static_cast<double>(TriangleRaster::kStandInTolerancePx);
+  auto stand_in_share = [&](double h) {
+    const PinholeView view = small_view(looking_down(h));
+    std::vector<uint32_t> keys(static_cast<std::size_t>(view.width * view.height));
+    EXPECT_TRUE(r.render(view, 50.0f, keys.data()));
+    std::size_t seen = 0, stand_in = 0;
+    for (uint32_t k : keys) {
+      if (k == TriangleRaster::kNoKey) continue;
+      ++seen;
+      stand_in += r.slot(k).stand_in ? 1 : 0;
+    }
+    EXPECT_GT(seen, keys.size() / 10) << "h " << h;
+    return seen > 0 ? static_cast<double>(stand_in) / static_cast<double>(seen) : -1.0;
+  };
+  EXPECT_EQ(stand_in_share(0.95 * d_switch), 0.0);
+  EXPECT_EQ(stand_in_share(1.05 * d_switch), 1.0);
+  // The shadow map's parallel raster sees the object itself, never its stand-in.
+  TriangleRaster plain;
+  plain.set_object(0, fine.vertices_world, fine.triangles);
+  plain.commit();
+  TriangleRaster::ParallelGrid grid;
+  grid.texel_m = 0.01f;
+  std::vector<float> with(100 * 100), without(100 * 100);
+  ASSERT_TRUE(r.render_parallel(grid, -50, 50, -50, 50, with.data()));
+  ASSERT_TRUE(plain.render_parallel(grid, -50, 50, -50, 50, without.data()));
+  EXPECT_EQ(with, without);
+  // set_object() drops the stand-in.
+  r.set_object(0, fine.vertices_world, fine.triangles);
+  r.commit();
+  EXPECT_EQ(r.slot_count(), fine.triangle_count());
+  EXPECT_EQ(stand_in_share(2.0 * d_switch), 0.0);
+  EXPECT_THROW(r.set_stand_in(0, coarse.vertices_world, coarse.triangles, false, -1.0f), std::invalid_argument);
+  EXPECT_THROW(r.set_stand_in(0, coarse.vertices_world, coarse.triangles, false, std::nanf("")), std::invalid_argument);
+  EXPECT_THROW(r.set_stand_in(0, coarse.vertices_world, {{0, 1, 99}}, false, 0.001f), std::invalid_argument);
+}
+
+TEST(SimStandIn, TheSceneMeasuresStandInsAndUsesOnlyCloseOnes) {
+  const TriangleMesh fine = floor_grid(0.0f, 20);
+  const PinholeView view = small_view(looking_down(10.0));  // far: every stand-in of <= 6 mm is drawn
+  auto centre_distance = [&](const EmbreeScene& scene) {
+    std::vector<Eigen::Vector3f> o, d;
+    pixel_rays(view, &o, &d);
+    std::vector<uint32_t> keys(o.size());
+    EXPECT_TRUE(scene.rasterize(view, 50.0f, keys.data()));
+    std::vector<RayHit> hits(o.size());
+    scene.resolve(o.data(), d.data(), keys.data(), o.size(), 50.0f, hits.data());
+    const std::size_t c = static_cast<std::size_t>(view.height / 2 * view.width + view.width / 2);
+    EXPECT_TRUE(hits[c].hit);
+    EXPECT_EQ(hits[c].instance_id, 1u);
+    return hits[c].distance_m;
+  };
+  const double floor_m = centre_distance(EmbreeScene({fine}));  // ~10 m (the centre pixel's ray is not quite vertical)
+  {
+    const EmbreeScene scene({fine}, {}, {floor_grid(-0.004f, 1)});
+    EXPECT_EQ(scene.stand_in_count(), 1u);
+    EXPECT_NEAR(scene.stand_in_max_error_m(), 0.004, 1e-6);
+    EXPECT_NEAR(centre_distance(scene), floor_m + 0.004, 1e-5);  // the stand-in's surface
+    // Casting rays (the LiDAR) sees the floor itself.
+    std::vector<RayHit> h(1);
+    const Eigen::Vector3f o(0.0f, 0.0f, 10.0f), dn(0.0f, 0.0f, -1.0f);
+    scene.cast(&o, &dn, 1, 50.0f, h.data());
+    EXPECT_NEAR(h[0].distance_m, 10.0, 1e-4);
+  }
+  {
+    // Farther from its mesh than options.stand_in_max_error_m (6 mm): not used.
+    const EmbreeScene scene({fine}, {}, {floor_grid(-0.01f, 1)});
+    EXPECT_EQ(scene.stand_in_count(), 0u);
+    EXPECT_EQ(centre_distance(scene), floor_m);
+  }
+  {
+    // update_object() drops the object's stand-in.
+    EmbreeScene scene({fine}, {}, {floor_grid(-0.004f, 1)});
+    scene.update_object(1, fine);
+    EXPECT_EQ(scene.stand_in_count(), 0u);
+    EXPECT_EQ(centre_distance(scene), floor_m);
+  }
+  // One per mesh or none, with the mesh's labels.
+  EXPECT_THROW(EmbreeScene({fine}, {}, {floor_grid(-0.004f, 1), floor_grid(-0.004f, 1)}), std::invalid_argument);
+  TriangleMesh other = floor_grid(-0.004f, 1);
+  other.instance_ids.assign(other.triangle_count(), 2);
+  EXPECT_THROW(EmbreeScene({fine}, {}, {other}), std::invalid_argument);
+  EmbreeSceneOptions bad;
+  bad.stand_in_max_error_m = -1.0f;
+  EXPECT_THROW(EmbreeScene({fine}, bad, {floor_grid(-0.004f, 1)}), std::invalid_argument);
+}
+
+TEST(SimStandIn, DefaultFieldFramesWithStandInsMatchTheMeshes) {
+  // The default field with and without its stand-ins (mesh_field_stand_ins()), the default camera without
+  // noise, with the sun and the shadow map: the stand-ins are drawn (other keys) and change at most a sliver
+  // of pixels (the sub-pixel error at silhouettes), the depth by at most their error along the ray.
+  static const EmbreeScene with(mesh_field(default_field()), {}, mesh_field_stand_ins(default_field()));
+  EXPECT_GT(with.stand_in_count(), default_field().plants.size() * 6);
+  EXPECT_LE(with.stand_in_max_error_m(), 0.006);
+  const RgbdCamera cam(quiet(CameraVisibility::kRaster, ShadowMethod::kShadowMap));
+  for (double t : {2.0, 12.0}) {
+    const Eigen::Isometry3d T = camera_pose(t);
+    const PinholeView view = view_of(cam, T);
+    std::vector<uint32_t> ka(static_cast<std::size_t>(view.width * view.height)), kb(ka.size());
+    ASSERT_TRUE(default_scene().rasterize(view, 50.0f, ka.data()));
+    ASSERT_TRUE(with.rasterize(view, 50.0f, kb.data()));
+    std::size_t keys_differ = 0;
+    for (std::size_t i = 0; i < ka.size(); ++i) keys_differ += ka[i] != kb[i] ? 1 : 0;
+    std::mt19937_64 rng_a(3), rng_b(3);
+    const RgbdFrame a = cam.render(default_scene(), T, Illumination{}, rng_a);
+    const RgbdFrame b = cam.render(with, T, Illumination{}, rng_b);
+    const auto n = static_cast<double>(a.instance_id.total());
+    const cv::Mat same = a.instance_id == b.instance_id;
+    cv::Mat dz;
+    cv::absdiff(a.true_depth_m, b.true_depth_m, dz);
+    cv::Mat drgb;
+    cv::absdiff(a.rgb8, b.rgb8, drgb);
+    const cv::Mat rgb_off = drgb.reshape(1, drgb.rows * drgb.cols) > 8;
+    const int ids_differ = static_cast<int>(n) - cv::countNonZero(same);
+    const int deep = cv::countNonZero((dz > 0.03) & same);
+    std::printf("t %4.1f s: keys differ on %.2f %% of pixels, ids on %.3f %%, depth > 3 cm on %d, colour > 8 DN on %.3f %%\n",
+                t, 100.0 * static_cast<double>(keys_differ) / n, 100.0 * ids_differ / n, deep,
+                100.0 * cv::countNonZero(rgb_off) / (3.0 * n));
+    EXPECT_GT(static_cast<double>(keys_differ), 0.02 * n) << "t " << t;  // the stand-ins are drawn
+    EXPECT_LE(ids_differ, static_cast<int>(0.003 * n)) << "t " << t;
+    EXPECT_LE(deep, static_cast<int>(0.0005 * n)) << "t " << t;  // grazing views of a stand-in, and silhouettes
+    EXPECT_LE(cv::countNonZero(rgb_off), static_cast<int>(0.01 * 3.0 * n)) << "t " << t;
+  }
+}
+
 }  // namespace
 }  // namespace cornfusion::sim

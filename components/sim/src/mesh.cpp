@@ -1,7 +1,10 @@
 // Meshing of the field model.
 #include "cornfusion/sim/mesh.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <type_traits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -164,6 +167,23 @@ TriangleMesh mesh_stalk(const Stalk& stalk, uint32_t plant_id, const MeshParams&
   return m;
 }
 
+namespace {
+/// The leaf's sheath: an open tube round the stalk (no cap), part of the same leaf instance.
+TriangleMesh mesh_sheath(const Leaf& leaf, uint32_t plant_id, const MeshParams& params) {
+  if (leaf.sheath_radius_m.size() != leaf.sheath_axis_world.size())
+    fail("mesh_leaf: the sheath needs one radius per sheath axis vertex");
+  Stalk tube;
+  tube.instance_id = leaf.instance_id;
+  tube.axis_world = leaf.sheath_axis_world;
+  tube.radius_m = leaf.sheath_radius_m;
+  MeshParams open = params;
+  open.stalk_top_cap = false;
+  TriangleMesh sheath = mesh_stalk(tube, plant_id, open);
+  label(sheath, 0, leaf.instance_id, kClassLeaf, plant_id);
+  return sheath;
+}
+}  // namespace
+
 TriangleMesh mesh_leaf(const Leaf& leaf, uint32_t plant_id, const MeshParams& params) {
   validate(params);
   const std::size_t count = leaf.centreline_world.size();
@@ -232,20 +252,7 @@ TriangleMesh mesh_leaf(const Leaf& leaf, uint32_t plant_id, const MeshParams& pa
     }
   }
   label(m, 0, leaf.instance_id, kClassLeaf, plant_id);
-  if (!leaf.sheath_axis_world.empty()) {
-    // The sheath: an open tube round the stalk (no cap), part of the same leaf instance.
-    if (leaf.sheath_radius_m.size() != leaf.sheath_axis_world.size())
-      fail("mesh_leaf: the sheath needs one radius per sheath axis vertex");
-    Stalk tube;
-    tube.instance_id = leaf.instance_id;
-    tube.axis_world = leaf.sheath_axis_world;
-    tube.radius_m = leaf.sheath_radius_m;
-    MeshParams open = params;
-    open.stalk_top_cap = false;
-    TriangleMesh sheath = mesh_stalk(tube, plant_id, open);
-    label(sheath, 0, leaf.instance_id, kClassLeaf, plant_id);
-    m.append(sheath);
-  }
+  if (!leaf.sheath_axis_world.empty()) m.append(mesh_sheath(leaf, plant_id, params));
   return m;
 }
 
@@ -302,6 +309,128 @@ TriangleMesh mesh_soil(const Soil& soil, const MeshParams& params) {
   }
   label(m, 0, soil.instance_id, kClassSoil, 0);
   return m;
+}
+
+TriangleMesh mesh_leaf_stand_in(const Leaf& leaf, uint32_t plant_id, const MeshParams& params) {
+  validate(params);
+  const std::size_t count = leaf.centreline_world.size();
+  if (count < 2) fail("mesh_leaf_stand_in: the centreline needs >= 2 vertices");
+  // Every second centreline vertex and the last; mesh_leaf() checks the arrays' sizes on the copy.
+  std::vector<std::size_t> keep;
+  for (std::size_t i = 0; i < count; i += 2) keep.push_back(i);
+  if (keep.back() != count - 1) keep.push_back(count - 1);
+  auto pick = [&](const auto& values) {
+    std::remove_cv_t<std::remove_reference_t<decltype(values)>> out;
+    if (values.size() != count) return values;  // mesh_leaf() reports the mismatch
+    out.reserve(keep.size());
+    for (std::size_t i : keep) out.push_back(values[i]);
+    return out;
+  };
+  Leaf coarse = leaf;
+  coarse.centreline_world = pick(leaf.centreline_world);
+  coarse.tangent_world = pick(leaf.tangent_world);
+  coarse.side_world = pick(leaf.side_world);
+  coarse.normal_world = pick(leaf.normal_world);
+  coarse.half_width_m = pick(leaf.half_width_m);
+  coarse.fold_rad = pick(leaf.fold_rad);
+  coarse.curl_rad = pick(leaf.curl_rad);
+  // The blade with fewer cross-section segments; the sheath as mesh_leaf() makes it (a tube's error would
+  // not halve with half its sides).
+  MeshParams p = params;
+  p.leaf_half_samples = std::max(1, params.leaf_half_samples / 2);
+  coarse.sheath_axis_world.clear();
+  coarse.sheath_radius_m.clear();
+  TriangleMesh m = mesh_leaf(coarse, plant_id, p);
+  if (!leaf.sheath_axis_world.empty()) m.append(mesh_sheath(leaf, plant_id, params));
+  return m;
+}
+
+TriangleMesh mesh_stalk_stand_in(const Stalk& stalk, uint32_t plant_id, const MeshParams& params) {
+  validate(params);
+  if (params.stalk_sides < 6 || params.stalk_sides % 2 != 0) return {};
+  MeshParams p = params;
+  p.stalk_sides = params.stalk_sides / 2;
+  return mesh_stalk(stalk, plant_id, p);
+}
+
+std::vector<TriangleMesh> mesh_field_stand_ins(const Field& field, const MeshParams& params) {
+  validate(params);
+  std::vector<TriangleMesh> meshes;
+  meshes.reserve(1 + field.plants.size() * 10);
+  meshes.emplace_back();  // the soil: none
+  for (const Plant& plant : field.plants) {
+    meshes.push_back(mesh_stalk_stand_in(plant.stalk, plant.plant_id, params));
+    for (const Leaf& leaf : plant.leaves) meshes.push_back(mesh_leaf_stand_in(leaf, plant.plant_id, params));
+  }
+  return meshes;
+}
+
+namespace {
+/// The squared distance from p to triangle (a, b, c) (its closest point by the Voronoi regions of the
+/// corners, edges and face).
+double point_triangle_distance_sq(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                  const Eigen::Vector3d& c) {
+  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0.0 && d2 <= 0.0) return ap.squaredNorm();  // corner a
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0.0 && d4 <= d3) return bp.squaredNorm();  // corner b
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return (ap - ab * (d1 / (d1 - d3))).squaredNorm();  // edge ab
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0.0 && d5 <= d6) return cp.squaredNorm();  // corner c
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return (ap - ac * (d2 / (d2 - d6))).squaredNorm();  // edge ac
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0)
+    return (bp - (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))).squaredNorm();  // edge bc
+  const double sum = va + vb + vc;
+  if (!(sum > 0.0)) {  // degenerate: the nearest of its edges' ends
+    return std::min({ap.squaredNorm(), bp.squaredNorm(), cp.squaredNorm()});
+  }
+  const double v = vb / sum, w = vc / sum;
+  return (ap - ab * v - ac * w).squaredNorm();  // the face
+}
+}  // namespace
+
+double max_vertex_distance_m(const TriangleMesh& from, const TriangleMesh& to) {
+  if (from.vertices_world.empty()) return 0.0;
+  if (to.triangles.empty()) return std::numeric_limits<double>::infinity();
+  struct Tri {
+    Eigen::Vector3d a, b, c, centre;
+    double radius;
+  };
+  std::vector<Tri> tris;
+  tris.reserve(to.triangles.size());
+  for (const auto& t : to.triangles) {
+    Tri q;
+    q.a = to.vertices_world[t[0]].cast<double>();
+    q.b = to.vertices_world[t[1]].cast<double>();
+    q.c = to.vertices_world[t[2]].cast<double>();
+    q.centre = (q.a + q.b + q.c) / 3.0;
+    q.radius = std::sqrt(std::max({(q.a - q.centre).squaredNorm(), (q.b - q.centre).squaredNorm(), (q.c - q.centre).squaredNorm()}));
+    tris.push_back(q);
+  }
+  double worst = 0.0;
+  std::size_t last = 0;  // the previous vertex's nearest triangle: a good first guess for the next
+  for (const Eigen::Vector3f& vf : from.vertices_world) {
+    const Eigen::Vector3d p = vf.cast<double>();
+    double best_sq = point_triangle_distance_sq(p, tris[last].a, tris[last].b, tris[last].c);
+    for (std::size_t k = 0; k < tris.size(); ++k) {
+      const Tri& q = tris[k];
+      const double reach = (p - q.centre).norm() - q.radius;  // no point of q is nearer than this
+      if (reach > 0.0 && reach * reach >= best_sq) continue;
+      const double d = point_triangle_distance_sq(p, q.a, q.b, q.c);
+      if (d < best_sq) {
+        best_sq = d;
+        last = k;
+      }
+    }
+    worst = std::max(worst, std::sqrt(best_sq));
+  }
+  return worst;
 }
 
 std::vector<TriangleMesh> mesh_field(const Field& field, const MeshParams& params) {

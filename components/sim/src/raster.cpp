@@ -8,6 +8,7 @@
 #include <limits>
 #include <numeric>
 #include <stdexcept>
+#include <string>
 
 #include <Eigen/Geometry>
 
@@ -87,6 +88,7 @@ struct Scratch {
   std::vector<float> xn, yn;
   std::vector<std::array<float, 4>> chunk_px;  // per chunk: its box's pixel bounds (u_min, u_max, v_min, v_max)
   std::vector<std::pair<float, uint32_t>> order;
+  std::vector<uint8_t> far;  // per lods_ entry: the view draws the stand-in
 };
 
 Scratch& scratch() {
@@ -371,14 +373,36 @@ __attribute__((noinline)) void transform_vertices(const float* wx, const float* 
 void TriangleRaster::set_object(uint32_t object, const std::vector<Eigen::Vector3f>& vertices,
                                 const std::vector<std::array<uint32_t, 3>>& triangles, bool closed) {
   if (object >= 0x80000000u) throw std::invalid_argument("TriangleRaster::set_object: object id must be < 2^31");
+  Object o = chunked(vertices, triangles, closed, "TriangleRaster::set_object");
   if (objects_.size() <= object) objects_.resize(static_cast<std::size_t>(object) + 1);
-  for (const auto& t : triangles) {
-    if (t[0] >= vertices.size() || t[1] >= vertices.size() || t[2] >= vertices.size())
-      throw std::invalid_argument("TriangleRaster::set_object: a vertex index is out of range");
+  committed_ = false;
+  objects_[object] = std::move(o);
+  if (object < stand_ins_.size()) stand_ins_[object] = Object{};
+}
+
+void TriangleRaster::set_stand_in(uint32_t object, const std::vector<Eigen::Vector3f>& vertices,
+                                  const std::vector<std::array<uint32_t, 3>>& triangles, bool closed, float error_m) {
+  if (object >= 0x80000000u) throw std::invalid_argument("TriangleRaster::set_stand_in: object id must be < 2^31");
+  if (!std::isfinite(error_m) || error_m < 0.0f)
+    throw std::invalid_argument("TriangleRaster::set_stand_in: error_m must be finite and >= 0, got " + std::to_string(error_m));
+  Object o = chunked(vertices, triangles, closed, "TriangleRaster::set_stand_in");
+  if (stand_ins_.size() <= object) {
+    stand_ins_.resize(static_cast<std::size_t>(object) + 1);
+    stand_in_error_m_.resize(stand_ins_.size(), 0.0f);
   }
   committed_ = false;
-  Object& o = objects_[object];
-  o = Object{};
+  stand_ins_[object] = std::move(o);
+  stand_in_error_m_[object] = error_m;
+}
+
+TriangleRaster::Object TriangleRaster::chunked(const std::vector<Eigen::Vector3f>& vertices,
+                                               const std::vector<std::array<uint32_t, 3>>& triangles, bool closed,
+                                               const char* caller) {
+  for (const auto& t : triangles) {
+    if (t[0] >= vertices.size() || t[1] >= vertices.size() || t[2] >= vertices.size())
+      throw std::invalid_argument(std::string(caller) + ": a vertex index is out of range");
+  }
+  Object o;
   const std::size_t n = triangles.size();
   if (n > 0) {
     std::vector<Eigen::Vector3f> centroid(n);
@@ -447,6 +471,7 @@ void TriangleRaster::set_object(uint32_t object, const std::vector<Eigen::Vector
       o.chunks.push_back(c);
     }
   }
+  return o;
 }
 
 void TriangleRaster::commit() {
@@ -458,8 +483,9 @@ void TriangleRaster::commit() {
   corners_.clear();
   slots_.clear();
   max_chunk_vertices_ = 0;
-  for (std::size_t id = 0; id < objects_.size(); ++id) {
-    const Object& o = objects_[id];
+  lods_.assign(1, Lod{});
+  // Object o's chunks and keys appended, tagged with its lods_ entry and whether they are a stand-in's.
+  auto append = [&](const Object& o, uint32_t id, uint32_t lod, bool stand_in) {
     const auto kbase = static_cast<uint32_t>(slots_.size());
     for (Chunk c : o.chunks) {
       const auto padded = (c.vertex_count + 3u) & ~3u;
@@ -472,11 +498,32 @@ void TriangleRaster::commit() {
       }
       c.vertex_begin = vbase;
       c.key_begin += kbase;
+      c.lod = lod;
+      c.stand_in = stand_in;
       max_chunk_vertices_ = std::max(max_chunk_vertices_, padded);
       chunks_.push_back(c);
     }
     corners_.insert(corners_.end(), o.corners.begin(), o.corners.end());
-    for (uint32_t t : o.triangles) slots_.push_back(Slot{static_cast<uint32_t>(id), t});
+    for (uint32_t t : o.triangles) slots_.push_back(Slot{id, t, stand_in});
+  };
+  for (std::size_t id = 0; id < objects_.size(); ++id) {
+    const Object& o = objects_[id];
+    const bool has_stand_in = id < stand_ins_.size() && !stand_ins_[id].chunks.empty() && !o.chunks.empty();
+    uint32_t lod = 0;
+    if (has_stand_in) {
+      Lod l;
+      l.lo = o.chunks.front().lo;
+      l.hi = o.chunks.front().hi;
+      for (const Chunk& c : o.chunks) {
+        l.lo = l.lo.cwiseMin(c.lo);
+        l.hi = l.hi.cwiseMax(c.hi);
+      }
+      l.error_m = stand_in_error_m_[id];
+      lod = static_cast<uint32_t>(lods_.size());
+      lods_.push_back(l);
+    }
+    append(o, static_cast<uint32_t>(id), lod, false);
+    if (has_stand_in) append(stand_ins_[id], static_cast<uint32_t>(id), lod, true);
   }
 }
 
@@ -539,6 +586,20 @@ bool TriangleRaster::render(const PinholeView& view, float max_range_m, uint32_t
   const __m128i box_clamp = _mm_setr_epi16(0, 0, static_cast<int16_t>(1 - W), static_cast<int16_t>(1 - H), 0, 0, 0, 0);
 #endif
 
+  // ---- which objects this view sees from far enough to draw their stand-ins (set_stand_in())
+  s.far.assign(lods_.size(), 0);
+  {
+    const double f = std::max(view.fx_px, view.fy_px);
+    for (std::size_t g = 1; g < lods_.size(); ++g) {
+      const Lod& l = lods_[g];
+      const Eigen::Vector3d gap = (l.lo.cast<double>() - view.origin_world).cwiseMax(view.origin_world - l.hi.cast<double>()).cwiseMax(0.0);
+      s.far[g] = static_cast<double>(l.error_m) * f <= static_cast<double>(kStandInTolerancePx) * gap.norm() ? 1 : 0;
+    }
+  }
+  const uint8_t* lod_far = s.far.data();
+  // A chunk of an object with a stand-in is drawn where the view is near, a stand-in's where it is far.
+  auto drawn = [lod_far](const Chunk& c) { return c.lod == 0 || (lod_far[c.lod] != 0) == c.stand_in; };
+
   // ---- frustum culling; visible chunks near to far (by their box's nearest optical z)
   s.order.clear();
 #if defined(__SSE2__) && !defined(CORNFUSION_SIM_NO_SIMD)
@@ -563,6 +624,7 @@ bool TriangleRaster::render(const PinholeView& view, float max_range_m, uint32_t
     };
     for (std::size_t ci = 0; ci < chunks_.size(); ++ci) {
       const Chunk& c = chunks_[ci];
+      if (!drawn(c)) continue;
       const __m128 X = _mm_sub_ps(_mm_setr_ps(c.lo.x(), c.hi.x(), c.lo.x(), c.hi.x()), _mm_set1_ps(o.x()));
       const __m128 Y = _mm_sub_ps(_mm_setr_ps(c.lo.y(), c.lo.y(), c.hi.y(), c.hi.y()), _mm_set1_ps(o.y()));
       const __m128 Z0 = _mm_set1_ps(c.lo.z() - o.z()), Z1 = _mm_set1_ps(c.hi.z() - o.z());
@@ -597,6 +659,7 @@ bool TriangleRaster::render(const PinholeView& view, float max_range_m, uint32_t
 #else
   for (std::size_t ci = 0; ci < chunks_.size(); ++ci) {
     const Chunk& c = chunks_[ci];
+    if (!drawn(c)) continue;
     int out_near = 0, out_l = 0, out_r = 0, out_t = 0, out_b = 0;
     float z_min = std::numeric_limits<float>::infinity();
     for (int k = 0; k < 8; ++k) {
@@ -874,6 +937,7 @@ bool TriangleRaster::render_parallel(const ParallelGrid& grid, int i0, int i1, i
   const double x_lo = i0, x_hi = i1 - 1, y_lo = j0, y_hi = j1 - 1;
   std::vector<double> gx(max_chunk_vertices_), gy(max_chunk_vertices_), gs(max_chunk_vertices_);
   for (const Chunk& c : chunks_) {
+    if (c.stand_in) continue;  // the objects' own triangles only
     double bx0 = std::numeric_limits<double>::infinity(), bx1 = -bx0, by0 = bx0, by1 = -bx0;
     for (int k = 0; k < 8; ++k) {
       const Eigen::Vector3d p((k & 1) != 0 ? c.hi.x() : c.lo.x(), (k & 2) != 0 ? c.hi.y() : c.lo.y(),

@@ -150,6 +150,8 @@ struct EmbreeScene::Impl {
   RTCBuildQuality quality = RTC_BUILD_QUALITY_HIGH;
   TraceMode mode = TraceMode::kSingle;
   std::vector<Geometry> geometries;                  // index = Embree geomID
+  std::vector<Geometry> stand_ins;                   // index = geomID: the camera's stand-in (empty mesh: none)
+  std::vector<double> stand_in_error_m;              // index = geomID: its measured error (0: none)
   std::unordered_map<uint32_t, unsigned> by_instance;  // instance id → geomID (single-instance meshes)
   std::size_t triangles = 0;
   TriangleRaster raster;                             // objects = geomIDs (options.raster)
@@ -163,6 +165,7 @@ struct EmbreeScene::Impl {
     bool ng_valid = false;                          // e1 x e2 has a non-zero length
     bool smooth = false;
     uint8_t object_class = 0;
+    uint8_t stand_in_lift = 0;  // a stand-in's: its error in 0.1 mm, added to its shadow queries' lift (0: none)
     uint32_t instance_id = 0, plant_id = 0;
     // The shadow along the map's direction (resolve() with a sun direction), in the record's second cache
     // line, which resolve() reads anyway: valid where sun_generation is Impl::sun_generation. sun_word =
@@ -179,6 +182,7 @@ struct EmbreeScene::Impl {
   static_assert(offsetof(KeyTriangle, e1) == 12 && offsetof(KeyTriangle, corner_normals) == 36 &&
                     offsetof(KeyTriangle, ng) == 72 && offsetof(KeyTriangle, ng_valid) == 84 &&
                     offsetof(KeyTriangle, smooth) == 85 && offsetof(KeyTriangle, object_class) == 86 &&
+                    offsetof(KeyTriangle, stand_in_lift) == 87 &&
                     offsetof(KeyTriangle, instance_id) == 88 && offsetof(KeyTriangle, plant_id) == 92 &&
                     sizeof(bool) == 1 && sizeof(KeyTriangle) == 128,
                 "KeyTriangle's fields are not where resolve() loads them");
@@ -261,6 +265,18 @@ struct EmbreeScene::Impl {
     check_device(device, "rtcCommitScene");
   }
 
+  /// Gives geometry `id` the camera stand-in `st` (labels checked by the constructor) where its error is
+  /// within options.stand_in_max_error_m.
+  void add_stand_in(unsigned id, const TriangleMesh& st) {
+    if (st.empty() || !(options.stand_in_max_error_m > 0.0f)) return;
+    const TriangleMesh& m = geometries[id].mesh;
+    const double error = std::max(max_vertex_distance_m(m, st), max_vertex_distance_m(st, m));
+    if (!(error <= static_cast<double>(options.stand_in_max_error_m))) return;
+    raster.set_stand_in(id, st.vertices_world, st.triangles, st.outward_closed, static_cast<float>(error));
+    stand_ins[id].set(st, options.smooth_normals);
+    stand_in_error_m[id] = error;
+  }
+
   /// Commits the raster and rebuilds key_triangles to match its keys.
   void commit_raster() {
     raster.commit();
@@ -268,7 +284,7 @@ struct EmbreeScene::Impl {
     key_triangles.resize(raster.slot_count());
     for (std::size_t k = 0; k < key_triangles.size(); ++k) {
       const TriangleRaster::Slot slot = raster.slot(static_cast<uint32_t>(k));
-      const Geometry& g = geometries[slot.object];
+      const Geometry& g = slot.stand_in ? stand_ins[slot.object] : geometries[slot.object];
       const auto& t = g.mesh.triangles[slot.triangle];
       KeyTriangle& kt = key_triangles[k];
       kt.v0 = g.mesh.vertices_world[t[0]];
@@ -286,6 +302,7 @@ struct EmbreeScene::Impl {
       kt.instance_id = labels.instance_id;
       kt.object_class = labels.object_class;
       kt.plant_id = labels.plant_id;
+      kt.stand_in_lift = slot.stand_in ? static_cast<uint8_t>(std::clamp(std::ceil(stand_in_error_m[slot.object] * 1e4), 1.0, 255.0)) : 0;
     }
   }
 
@@ -327,12 +344,16 @@ struct EmbreeScene::Impl {
     const float longest = std::max({t.e1.norm(), t.e2.norm(), (t.e2 - t.e1).norm()});
     float steps = std::ceil(longest / (kLatticeSpacingTexels * options.shadow_map.texel_m));
     if (steps > static_cast<float>(kLatticeMaxSteps)) steps = std::ceil(longest / options.shadow_map.texel_m);
+    // A stand-in's triangle is seen from afar (a pixel spans more than its error), and a shadow ray from
+    // it, lifted as the camera lifts its rays, could start below the true surface: its lattice at most 17
+    // steps however large, its points lifted by its error more.
+    if (t.stand_in_lift != 0 && std::isfinite(steps)) steps = std::min(steps, static_cast<float>(kLatticeMaxSteps));
     if (!(steps <= static_cast<float>(kLatticeMaxSteps))) return;  // too large (or not finite): per point
     const int n = std::max(1, static_cast<int>(steps));
     const std::size_t count = static_cast<std::size_t>(n + 1) * static_cast<std::size_t>(n + 2) / 2;
     SunShadowMap::Answer points[(kLatticeMaxSteps + 1) * (kLatticeMaxSteps + 2) / 2];
     static_assert((kLatticeMaxSteps + 1) * (kLatticeMaxSteps + 2) / 2 <= 8 * 24, "the lattice fits sun_bits");
-    m.triangle_points(a, b, c, n, kLatticeLiftM, points);
+    m.triangle_points(a, b, c, n, kLatticeLiftM + 1e-4f * static_cast<float>(t.stand_in_lift), points);
     std::array<uint8_t, 24> bits{};
     for (std::size_t q = 0; q < count; ++q) {
       if (points[q] == SunShadowMap::Answer::kUnknown) return;  // too oblique a receiver, or degenerate
@@ -719,7 +740,8 @@ struct EmbreeScene::Impl {
   }
 };
 
-EmbreeScene::EmbreeScene(const std::vector<TriangleMesh>& meshes, const EmbreeSceneOptions& options)
+EmbreeScene::EmbreeScene(const std::vector<TriangleMesh>& meshes, const EmbreeSceneOptions& options,
+                         const std::vector<TriangleMesh>& stand_ins)
     : impl_(std::make_unique<Impl>()) {
   Impl& s = *impl_;
   s.bounds.setEmpty();
@@ -740,6 +762,24 @@ EmbreeScene::EmbreeScene(const std::vector<TriangleMesh>& meshes, const EmbreeSc
     throw std::invalid_argument("EmbreeSceneOptions.shadow_map.edge_margin must be in [0, 0.5], got " +
                                 std::to_string(mp.edge_margin));
   for (const auto& m : meshes) m.check();
+  if (!stand_ins.empty() && stand_ins.size() != meshes.size())
+    throw std::invalid_argument("EmbreeScene: " + std::to_string(stand_ins.size()) + " stand-ins for " +
+                                std::to_string(meshes.size()) + " meshes (give one per mesh, or none)");
+  if (!(options.stand_in_max_error_m >= 0.0f) || !std::isfinite(options.stand_in_max_error_m))
+    throw std::invalid_argument("EmbreeSceneOptions.stand_in_max_error_m must be finite and >= 0, got " +
+                                std::to_string(options.stand_in_max_error_m));
+  for (std::size_t k = 0; k < stand_ins.size(); ++k) {
+    const TriangleMesh& st = stand_ins[k];
+    if (st.empty()) continue;
+    st.check();
+    const TriangleMesh& m = meshes[k];
+    auto one = [](const auto& v, const auto& x) { return std::all_of(v.begin(), v.end(), [&](const auto& y) { return y == x; }); };
+    if (m.empty() || !one(m.instance_ids, m.instance_ids[0]) || !one(m.object_classes, m.object_classes[0]) ||
+        !one(m.plant_ids, m.plant_ids[0]) || !one(st.instance_ids, m.instance_ids[0]) ||
+        !one(st.object_classes, m.object_classes[0]) || !one(st.plant_ids, m.plant_ids[0]))
+      throw std::invalid_argument("EmbreeScene: stand-in " + std::to_string(k) +
+                                  " does not carry the one instance, class and plant id of its mesh");
+  }
 
   const std::string config = "threads=" + std::to_string(options.build_threads);
   s.device = rtcNewDevice(config.c_str());
@@ -785,6 +825,9 @@ EmbreeScene::EmbreeScene(const std::vector<TriangleMesh>& meshes, const EmbreeSc
     if (options.raster) s.raster.set_object(id, m.vertices_world, m.triangles, m.outward_closed);
     s.bounds.extend(g.box);
     s.geometries.push_back(std::move(g));
+    s.stand_ins.emplace_back();
+    s.stand_in_error_m.push_back(0.0);
+    if (options.raster && !stand_ins.empty()) s.add_stand_in(id, stand_ins[static_cast<std::size_t>(&m - meshes.data())]);
   }
   s.commit();
   if (options.raster) s.commit_raster();
@@ -870,7 +913,9 @@ void EmbreeScene::update_object(uint32_t instance_id, const TriangleMesh& mesh) 
   s.triangles += mesh.triangle_count();
   s.commit();
   if (s.options.raster) {
-    s.raster.set_object(id, mesh.vertices_world, mesh.triangles, mesh.outward_closed);
+    s.raster.set_object(id, mesh.vertices_world, mesh.triangles, mesh.outward_closed);  // drops its stand-in
+    s.stand_ins[id] = Geometry{};
+    s.stand_in_error_m[id] = 0.0;
     s.commit_raster();
   }
   // The shadow map: re-cast over the old and new object (the scene is committed), or drop it when the
@@ -1039,5 +1084,15 @@ void EmbreeScene::occluded_parallel(const Eigen::Vector3f& direction_world, cons
 TraceMode EmbreeScene::trace_mode() const { return impl_->mode; }
 std::size_t EmbreeScene::geometry_count() const { return impl_->geometries.size(); }
 std::size_t EmbreeScene::triangle_count() const { return impl_->triangles; }
+
+std::size_t EmbreeScene::stand_in_count() const {
+  const auto& g = impl_->stand_ins;
+  return static_cast<std::size_t>(std::count_if(g.begin(), g.end(), [](const Geometry& x) { return !x.mesh.empty(); }));
+}
+
+double EmbreeScene::stand_in_max_error_m() const {
+  const auto& e = impl_->stand_in_error_m;
+  return e.empty() ? 0.0 : *std::max_element(e.begin(), e.end());
+}
 
 }  // namespace cornfusion::sim

@@ -232,7 +232,7 @@ Simulation::Simulation(const SimulationParams& params) : p_(params) {
   EmbreeSceneOptions so;
   so.build_threads = 1;
   so.dynamic = standing(p_.scenario);  // objects move: rebuild only what changed
-  scene_ = std::make_unique<EmbreeScene>(meshes_, so);
+  scene_ = std::make_unique<EmbreeScene>(meshes_, so, mesh_field_stand_ins(field_));
 
   extrinsics_ = make_extrinsics(rig_params(p_, false));
   published_ = make_extrinsics(rig_params(p_, true));

@@ -84,4 +84,23 @@ std::vector<TriangleMesh> mesh_field(const Field& field, const MeshParams& param
 /// All meshes in one (order kept).
 TriangleMesh merge(const std::vector<TriangleMesh>& meshes);
 
+/// A coarser leaf for far views (a camera's stand-in, EmbreeScene): the blade of mesh_leaf() through every
+/// second centreline vertex (the first and the last kept) with half the cross-section segments per half (at
+/// least 1), the sheath as mesh_leaf() makes it. Its vertices are vertices of mesh_leaf(leaf, ...); ~4x fewer
+/// blade triangles at the defaults. Same labels. @throws std::invalid_argument as mesh_leaf().
+TriangleMesh mesh_leaf_stand_in(const Leaf& leaf, uint32_t plant_id, const MeshParams& params = {});
+
+/// A coarser stalk for far views: mesh_stalk() with half the sides (its vertices are mesh_stalk()'s: every
+/// second one of each ring); empty (none) where params.stalk_sides is odd or < 6. Same labels.
+/// @throws std::invalid_argument as mesh_stalk().
+TriangleMesh mesh_stalk_stand_in(const Stalk& stalk, uint32_t plant_id, const MeshParams& params = {});
+
+/// One stand-in per mesh_field() mesh, in its order: mesh_stalk_stand_in() for a stalk, mesh_leaf_stand_in()
+/// for a leaf, empty (none) for the soil.
+std::vector<TriangleMesh> mesh_field_stand_ins(const Field& field, const MeshParams& params = {});
+
+/// The largest distance from a vertex of `from` to the surface of `to` (brute force over `to`'s triangles,
+/// pruned by their bounding spheres) [m]; 0 if `from` has no vertices, +infinity if `to` has no triangles.
+double max_vertex_distance_m(const TriangleMesh& from, const TriangleMesh& to);
+
 }  // namespace cornfusion::sim

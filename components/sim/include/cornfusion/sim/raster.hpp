@@ -41,6 +41,7 @@ class TriangleRaster {
   struct Slot {
     uint32_t object = 0;
     uint32_t triangle = 0;
+    bool stand_in = false;  ///< a triangle of the object's stand-in (set_stand_in()), not of the object
   };
   static constexpr uint32_t kNoKey = RasterCaster::kMissKey;
 
@@ -52,6 +53,21 @@ class TriangleRaster {
   /// @throws std::invalid_argument if object >= 2^31 or an index is >= vertices.size().
   void set_object(uint32_t object, const std::vector<Eigen::Vector3f>& vertices,
                   const std::vector<std::array<uint32_t, 3>>& triangles, bool closed = false);
+
+  /// Sets (replaces) the stand-in of object `object` for far views: a coarser mesh of it that render()
+  /// draws instead of the object in views from which the object lies far enough for the two to differ by
+  /// at most kStandInTolerancePx: where error_m * f <= kStandInTolerancePx * (the distance from the view's
+  /// origin to the object's bounding box), f the view's larger focal length in pixels. `error_m`: no point of
+  /// the object is farther than this from the stand-in's surface (the caller's bound; EmbreeScene measures
+  /// it). Its keys' slots say stand_in. render_parallel() ignores stand-ins (a shadow map stays the
+  /// object's). set_object() removes the object's stand-in; empty `triangles` removes it too. Takes effect
+  /// at commit().
+  /// @throws std::invalid_argument if object >= 2^31, an index is >= vertices.size() or error_m is not
+  ///         finite and >= 0.
+  void set_stand_in(uint32_t object, const std::vector<Eigen::Vector3f>& vertices,
+                    const std::vector<std::array<uint32_t, 3>>& triangles, bool closed, float error_m);
+  /// render()'s switch to a stand-in: its error spans at most this many pixels.
+  static constexpr float kStandInTolerancePx = 0.5f;
 
   /// Makes the objects set since the last commit() visible to render(); keys from earlier render()
   /// calls are invalid afterwards. Cost: O(total triangles) (the flat tables are rebuilt).
@@ -97,6 +113,14 @@ class TriangleRaster {
     uint32_t key_begin = 0;  ///< into corners_ and slots_
     uint32_t key_count = 0;
     bool cull_back_faces = false;  ///< set_object(closed)
+    bool stand_in = false;         ///< a chunk of a stand-in (drawn where its object's lods_ entry is far)
+    uint32_t lod = 0;              ///< into lods_: the object has a stand-in; 0 = none (always drawn)
+  };
+  /// An object with a stand-in: its bounding box (world) and the stand-in's error.
+  struct Lod {
+    Eigen::Vector3f lo = Eigen::Vector3f::Zero();
+    Eigen::Vector3f hi = Eigen::Vector3f::Zero();
+    float error_m = 0.0f;
   };
   /// One object's chunks, with chunk-relative vertex and key ranges.
   struct Object {
@@ -105,7 +129,13 @@ class TriangleRaster {
     std::vector<std::array<uint16_t, 3>> corners;  ///< chunk-local vertex indices per triangle
     std::vector<uint32_t> triangles;               ///< the object's triangle index per key
   };
+  /// `triangles` in chunks of nearby triangles (set_object(), set_stand_in()).
+  static Object chunked(const std::vector<Eigen::Vector3f>& vertices, const std::vector<std::array<uint32_t, 3>>& triangles,
+                        bool closed, const char* caller);
   std::vector<Object> objects_;  ///< index = object id
+  std::vector<Object> stand_ins_;         ///< index = object id (empty: none)
+  std::vector<float> stand_in_error_m_;  ///< index = object id
+  std::vector<Lod> lods_;                ///< [0] unused; one per object with a stand-in (rebuilt by commit())
   // All objects' chunks side by side (rebuilt by set_object()).
   std::vector<Chunk> chunks_;
   std::vector<float> vx_, vy_, vz_;  ///< chunk vertices (structure of arrays; each chunk's padded to 4)

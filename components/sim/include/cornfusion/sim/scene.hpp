@@ -49,6 +49,12 @@ struct EmbreeSceneOptions {
   /// default field) and is built on the first occluded_parallel() call (or by prepare_shadow_map()):
   /// rasterised from the raster's triangles with options.raster (~0.13 s there), else by rays (~0.3 s).
   ShadowMapParams shadow_map;
+  /// Camera stand-ins (the constructor's `stand_ins`): one is used only where no vertex of it or of its mesh
+  /// lies farther than this from the other's surface [m]. resolve()'s sun answers on a stand-in lift their
+  /// shadow queries by its error (so it does not shadow itself), and SunShadowMap::triangle() tells a
+  /// shadowed triangle by an occluder >= 8.5 mm above its plane: errors must stay below that. At 6 mm a
+  /// stand-in is drawn from ~7.4 m on (640 x 480 D435 colour view). 0: no stand-ins.
+  float stand_in_max_error_m = 0.006f;
 };
 
 /// An Embree scene of triangle meshes. Each mesh becomes one Embree geometry; a mesh whose triangles all
@@ -68,9 +74,16 @@ struct EmbreeSceneOptions {
 class EmbreeScene final : public RayCaster, public RasterCaster {
  public:
   /// Builds the scene (BVH build on at most options.build_threads threads). Empty meshes are skipped.
-  /// @throws std::invalid_argument on an inconsistent mesh (TriangleMesh::check) or bad options;
-  ///         std::runtime_error if Embree fails (device creation, out of memory).
-  explicit EmbreeScene(const std::vector<TriangleMesh>& meshes, const EmbreeSceneOptions& options = {});
+  /// `stand_ins`: empty, or one per mesh (empty: none; mesh_field_stand_ins()): a coarser mesh of the same
+  /// object, with its labels, that the camera's raster draws instead where the view is far enough for the
+  /// two to differ by at most TriangleRaster::kStandInTolerancePx (the error measured here, both ways at the
+  /// vertices: max_vertex_distance_m(); used where it is at most options.stand_in_max_error_m). Rays, the
+  /// LiDAR, the shadow map and the hits of resolve()'s rays always see the meshes themselves.
+  /// @throws std::invalid_argument on an inconsistent mesh (TriangleMesh::check) or bad options, if
+  ///         stand_ins is neither empty nor of meshes.size(), or a stand-in is inconsistent or does not carry
+  ///         its mesh's one set of labels; std::runtime_error if Embree fails (device creation, out of memory).
+  explicit EmbreeScene(const std::vector<TriangleMesh>& meshes, const EmbreeSceneOptions& options = {},
+                       const std::vector<TriangleMesh>& stand_ins = {});
   ~EmbreeScene() override;
   EmbreeScene(const EmbreeScene&) = delete;
   EmbreeScene& operator=(const EmbreeScene&) = delete;
@@ -136,7 +149,8 @@ class EmbreeScene final : public RayCaster, public RasterCaster {
 
   /// Replaces the geometry of object `instance_id` by `mesh` (e.g. a leaf whose tip a gripper moved) and
   /// recommits the scene (and keeps the raster and shadow map in step, see the class comment). An empty
-  /// mesh hides the object; a later update brings it back.
+  /// mesh hides the object; a later update brings it back. The object's stand-in is dropped (the camera
+  /// draws the new mesh at every distance).
   /// @throws std::invalid_argument if no geometry was built from a mesh of that one instance alone, or if
   ///         `mesh` is inconsistent or carries another instance id; std::runtime_error if Embree fails.
   void update_object(uint32_t instance_id, const TriangleMesh& mesh);
@@ -145,6 +159,9 @@ class EmbreeScene final : public RayCaster, public RasterCaster {
   TraceMode trace_mode() const;
   std::size_t geometry_count() const;
   std::size_t triangle_count() const;
+  /// How many objects have a camera stand-in in use (see the constructor), and their largest error [m].
+  std::size_t stand_in_count() const;
+  double stand_in_max_error_m() const;
 
  private:
   struct Impl;
