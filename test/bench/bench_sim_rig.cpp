@@ -107,5 +107,13 @@ int main(int argc, char** argv) {
   if (truth) line("per-object truth @ 10 Hz", frames / 3 + 1, truth_s);
   std::printf("  whole rig: %.2f sim s per CPU s (target >= 1.5); camera share %.0f %%\n", sim_seconds / total,
               100.0 * camera_s / total);
+  if (frames > 1) {
+    // Under way: the whole rig at the later frames' mean (the first frame's start-up left out, as the scene's
+    // build is), the LiDAR and the IMU as measured.
+    const double later_s = camera_s - frame_ms.front() / 1e3;
+    const double per_sim_s = later_s / static_cast<double>(frames - 1) * (static_cast<double>(frames) / sim_seconds) +
+                             (lidar_s + imu_s + truth_s) / sim_seconds;
+    std::printf("  whole rig under way (without the first frame): %.2f sim s per CPU s\n", 1.0 / per_sim_s);
+  }
   return 0;
 }

@@ -418,17 +418,20 @@ double max_vertex_distance_m(const TriangleMesh& from, const TriangleMesh& to) {
   for (const Eigen::Vector3f& vf : from.vertices_world) {
     const Eigen::Vector3d p = vf.cast<double>();
     double best_sq = point_triangle_distance_sq(p, tris[last].a, tris[last].b, tris[last].c);
+    double best = std::sqrt(best_sq);
     for (std::size_t k = 0; k < tris.size(); ++k) {
       const Tri& q = tris[k];
-      const double reach = (p - q.centre).norm() - q.radius;  // no point of q is nearer than this
-      if (reach > 0.0 && reach * reach >= best_sq) continue;
+      // No point of q is nearer than |p - centre| - radius: skip q where that is >= best.
+      const double reach = q.radius + best;
+      if ((p - q.centre).squaredNorm() >= reach * reach) continue;
       const double d = point_triangle_distance_sq(p, q.a, q.b, q.c);
       if (d < best_sq) {
         best_sq = d;
+        best = std::sqrt(d);
         last = k;
       }
     }
-    worst = std::max(worst, std::sqrt(best_sq));
+    worst = std::max(worst, best);
   }
   return worst;
 }
