@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <map>
 #include <cstdio>
 #include <cmath>
 #include <memory>
@@ -855,6 +856,48 @@ TEST(SimStandIn, LeafAndStalkStandInsAreCoarserMeshesOfTheSameSurface) {
   EXPECT_TRUE(mesh_stalk_stand_in(field.plants[0].stalk, 1, odd).empty());
 }
 
+TEST(SimStandIn, SoilTilesKeepTheirBoundaryAndFollowTheHeightField) {
+  const Soil& soil = default_field().soil;
+  const TriangleMesh fine = mesh_soil(soil);
+  const std::vector<StandIn> tiles = mesh_soil_stand_ins(soil);
+  ASSERT_EQ(tiles.size(), static_cast<std::size_t>((soil.nx - 1) / 8) * static_cast<std::size_t>((soil.ny - 1) / 8));
+  std::vector<double> errors;
+  std::vector<int> claimed(fine.triangle_count(), 0);
+  for (const StandIn& st : tiles) {
+    ASSERT_EQ(st.replaces.size(), 128u);  // 8 x 8 cells
+    ASSERT_EQ(st.mesh.triangle_count(), 48u);  // 4 inner cells x 2, 8 edge cells x 3, 4 corner cells x 4
+    ASSERT_NO_THROW(st.mesh.check());
+    for (uint32_t t : st.replaces) ++claimed[t];
+    const TriangleMesh part = submesh(fine, st.replaces);
+    // The same vertices (a subset), wound the same way (normals up), and only the tile's outline open.
+    EXPECT_LT(max_vertex_distance_m(st.mesh, part), 1e-6);
+    std::map<std::pair<uint32_t, uint32_t>, int> edges;
+    for (const auto& t : st.mesh.triangles) {
+      const Eigen::Vector3f n = (st.mesh.vertices_world[t[1]] - st.mesh.vertices_world[t[0]])
+                                    .cross(st.mesh.vertices_world[t[2]] - st.mesh.vertices_world[t[0]]);
+      EXPECT_GT(n.z(), 0.0f);
+      for (int k = 0; k < 3; ++k) ++edges[std::minmax(t[k], t[(k + 1) % 3])];
+    }
+    int open = 0;
+    for (const auto& [e, uses] : edges) {
+      if (uses != 1) continue;
+      ++open;
+      // An outline edge joins two fine vertices one cell apart.
+      EXPECT_NEAR((st.mesh.vertices_world[e.first] - st.mesh.vertices_world[e.second]).head<2>().norm(), soil.cell_m, 1e-5);
+    }
+    EXPECT_EQ(open, 32);  // 4 sides x 8 cells: the fine mesh's own outline of the tile
+    errors.push_back(std::max(max_vertex_distance_m(part, st.mesh), max_vertex_distance_m(st.mesh, part)));
+  }
+  for (int c : claimed) ASSERT_LE(c, 1);
+  std::sort(errors.begin(), errors.end());
+  std::printf("%zu soil tiles: error median %.2f mm, 90 %% %.2f mm, largest %.2f mm\n", errors.size(), 1e3 * errors[errors.size() / 2],
+              1e3 * errors[errors.size() * 9 / 10], 1e3 * errors.back());
+  EXPECT_LT(errors[errors.size() / 2], 0.006);  // most tiles are used (EmbreeSceneOptions::stand_in_max_error_m)
+  EXPECT_GT(errors.back(), 0.001);              // and they are coarser where there are clods
+  EXPECT_THROW(mesh_soil_stand_ins(soil, {}, 5), std::invalid_argument);
+  EXPECT_THROW(mesh_soil_stand_ins(soil, {}, 2), std::invalid_argument);
+}
+
 /// A 1 m x 1 m floor of 2 x 20 x 20 triangles at height z (a sheet, instance 1), in front of a camera looking
 /// down from (0, 0, h), and the same floor as two triangles `drop` lower.
 TriangleMesh floor_grid(float z, int n) {
@@ -883,9 +926,16 @@ Eigen::Isometry3d looking_down(double h) {
 TEST(SimStandIn, TheRasterDrawsTheStandInExactlyWhereItsErrorIsBelowHalfAPixel) {
   const TriangleMesh fine = floor_grid(0.0f, 20), coarse = floor_grid(-0.004f, 1);
   TriangleRaster r;
-  r.set_object(0, fine.vertices_world, fine.triangles);
   constexpr float kError = 0.004f;
-  r.set_stand_in(0, coarse.vertices_world, coarse.triangles, false, kError);
+  auto make_stand_in = [&](std::vector<uint32_t> replaces, float error_m) {
+    TriangleRaster::StandIn st;
+    st.replaces = std::move(replaces);
+    st.vertices = coarse.vertices_world;
+    st.triangles = coarse.triangles;
+    st.error_m = error_m;
+    return st;
+  };
+  r.set_object(0, fine.vertices_world, fine.triangles, false, {make_stand_in({}, kError)});
   r.commit();
   ASSERT_EQ(r.slot_count(), fine.triangle_count() + coarse.triangle_count());
   // Switch distance: error * f / 0.5 px, from the camera to the object's box (its top face at z = 0).
@@ -900,7 +950,7 @@ TEST(SimStandIn, TheRasterDrawsTheStandInExactlyWhereItsErrorIsBelowHalfAPixel) 
     for (uint32_t k : keys) {
       if (k == TriangleRaster::kNoKey) continue;
       ++seen;
-      stand_in += r.slot(k).stand_in ? 1 : 0;
+      stand_in += r.slot(k).stand_in == 1 ? 1 : 0;
     }
     EXPECT_GT(seen, keys.size() / 10) << "h " << h;
     return seen > 0 ? static_cast<double>(stand_in) / static_cast<double>(seen) : -1.0;
@@ -922,14 +972,44 @@ TEST(SimStandIn, TheRasterDrawsTheStandInExactlyWhereItsErrorIsBelowHalfAPixel) 
   r.commit();
   EXPECT_EQ(r.slot_count(), fine.triangle_count());
   EXPECT_EQ(stand_in_share(2.0 * d_switch), 0.0);
-  EXPECT_THROW(r.set_stand_in(0, coarse.vertices_world, coarse.triangles, false, -1.0f), std::invalid_argument);
-  EXPECT_THROW(r.set_stand_in(0, coarse.vertices_world, coarse.triangles, false, std::nanf("")), std::invalid_argument);
-  EXPECT_THROW(r.set_stand_in(0, coarse.vertices_world, {{0, 1, 99}}, false, 0.001f), std::invalid_argument);
+  // A stand-in for part of the object: the rest is drawn as it is at every distance.
+  std::vector<uint32_t> half;
+  for (uint32_t t = 0; t < fine.triangle_count() / 2; ++t) half.push_back(t);
+  r.set_object(0, fine.vertices_world, fine.triangles, false, {make_stand_in(half, kError)});
+  r.commit();
+  const PinholeView far_view = small_view(looking_down(2.0 * d_switch));
+  std::vector<uint32_t> keys(static_cast<std::size_t>(far_view.width * far_view.height));
+  ASSERT_TRUE(r.render(far_view, 50.0f, keys.data()));
+  std::size_t own_replaced = 0, own_kept = 0, stand_ins = 0;
+  for (uint32_t k : keys) {
+    if (k == TriangleRaster::kNoKey) continue;
+    const TriangleRaster::Slot sl = r.slot(k);
+    if (sl.stand_in != 0) {
+      ++stand_ins;
+    } else if (sl.triangle < half.size()) {
+      ++own_replaced;
+    } else {
+      ++own_kept;
+    }
+  }
+  EXPECT_EQ(own_replaced, 0u);
+  EXPECT_GT(own_kept, 100u);
+  EXPECT_GT(stand_ins, 100u);
+  // Bad stand-ins.
+  EXPECT_THROW(r.set_object(0, fine.vertices_world, fine.triangles, false, {make_stand_in({}, -1.0f)}), std::invalid_argument);
+  EXPECT_THROW(r.set_object(0, fine.vertices_world, fine.triangles, false, {make_stand_in({}, std::nanf(""))}), std::invalid_argument);
+  EXPECT_THROW(r.set_object(0, fine.vertices_world, fine.triangles, false, {make_stand_in({5000}, kError)}), std::invalid_argument);
+  EXPECT_THROW(r.set_object(0, fine.vertices_world, fine.triangles, false, {make_stand_in({1, 2}, kError), make_stand_in({2}, kError)}),
+               std::invalid_argument);
+  TriangleRaster::StandIn broken = make_stand_in({}, kError);
+  broken.triangles.push_back({0, 1, 99});
+  EXPECT_THROW(r.set_object(0, fine.vertices_world, fine.triangles, false, {broken}), std::invalid_argument);
 }
 
 TEST(SimStandIn, TheSceneMeasuresStandInsAndUsesOnlyCloseOnes) {
   const TriangleMesh fine = floor_grid(0.0f, 20);
-  const PinholeView view = small_view(looking_down(10.0));  // far: every stand-in of <= 6 mm is drawn
+  // Far: every stand-in of <= 6 mm is drawn, this one's two large triangles too (their shadow lattice: 4.8 cm).
+  const PinholeView view = small_view(looking_down(40.0));
   auto centre_distance = [&](const EmbreeScene& scene) {
     std::vector<Eigen::Vector3f> o, d;
     pixel_rays(view, &o, &d);
@@ -942,12 +1022,12 @@ TEST(SimStandIn, TheSceneMeasuresStandInsAndUsesOnlyCloseOnes) {
     EXPECT_EQ(hits[c].instance_id, 1u);
     return hits[c].distance_m;
   };
-  const double floor_m = centre_distance(EmbreeScene({fine}));  // ~10 m (the centre pixel's ray is not quite vertical)
+  const double floor_m = centre_distance(EmbreeScene({fine}));  // ~40 m (the centre pixel's ray is not quite vertical)
   {
-    const EmbreeScene scene({fine}, {}, {floor_grid(-0.004f, 1)});
+    const EmbreeScene scene({fine}, {}, {{StandIn{{}, floor_grid(-0.004f, 1)}}});
     EXPECT_EQ(scene.stand_in_count(), 1u);
     EXPECT_NEAR(scene.stand_in_max_error_m(), 0.004, 1e-6);
-    EXPECT_NEAR(centre_distance(scene), floor_m + 0.004, 1e-5);  // the stand-in's surface
+    EXPECT_NEAR(centre_distance(scene), floor_m + 0.004, 3e-5);  // the stand-in's surface
     // Casting rays (the LiDAR) sees the floor itself.
     std::vector<RayHit> h(1);
     const Eigen::Vector3f o(0.0f, 0.0f, 10.0f), dn(0.0f, 0.0f, -1.0f);
@@ -956,25 +1036,29 @@ TEST(SimStandIn, TheSceneMeasuresStandInsAndUsesOnlyCloseOnes) {
   }
   {
     // Farther from its mesh than options.stand_in_max_error_m (6 mm): not used.
-    const EmbreeScene scene({fine}, {}, {floor_grid(-0.01f, 1)});
+    const EmbreeScene scene({fine}, {}, {{StandIn{{}, floor_grid(-0.01f, 1)}}});
     EXPECT_EQ(scene.stand_in_count(), 0u);
     EXPECT_EQ(centre_distance(scene), floor_m);
   }
   {
     // update_object() drops the object's stand-in.
-    EmbreeScene scene({fine}, {}, {floor_grid(-0.004f, 1)});
+    EmbreeScene scene({fine}, {}, {{StandIn{{}, floor_grid(-0.004f, 1)}}});
     scene.update_object(1, fine);
     EXPECT_EQ(scene.stand_in_count(), 0u);
     EXPECT_EQ(centre_distance(scene), floor_m);
   }
-  // One per mesh or none, with the mesh's labels.
-  EXPECT_THROW(EmbreeScene({fine}, {}, {floor_grid(-0.004f, 1), floor_grid(-0.004f, 1)}), std::invalid_argument);
-  TriangleMesh other = floor_grid(-0.004f, 1);
-  other.instance_ids.assign(other.triangle_count(), 2);
-  EXPECT_THROW(EmbreeScene({fine}, {}, {other}), std::invalid_argument);
+  // A list per mesh or none; the labels of what they replace; triangles the mesh has.
+  const StandIn good{{}, floor_grid(-0.004f, 1)};
+  EXPECT_THROW(EmbreeScene({fine}, {}, {{good}, {good}}), std::invalid_argument);
+  StandIn other = good;
+  other.mesh.instance_ids.assign(other.mesh.triangle_count(), 2);
+  EXPECT_THROW(EmbreeScene({fine}, {}, {{other}}), std::invalid_argument);
+  StandIn beyond = good;
+  beyond.replaces = {0, 800};
+  EXPECT_THROW(EmbreeScene({fine}, {}, {{beyond}}), std::invalid_argument);
   EmbreeSceneOptions bad;
   bad.stand_in_max_error_m = -1.0f;
-  EXPECT_THROW(EmbreeScene({fine}, bad, {floor_grid(-0.004f, 1)}), std::invalid_argument);
+  EXPECT_THROW(EmbreeScene({fine}, bad, {{good}}), std::invalid_argument);
 }
 
 TEST(SimStandIn, DefaultFieldFramesWithStandInsMatchTheMeshes) {
@@ -982,17 +1066,12 @@ TEST(SimStandIn, DefaultFieldFramesWithStandInsMatchTheMeshes) {
   // noise, with the sun and the shadow map: the stand-ins are drawn (other keys) and change at most a sliver
   // of pixels (the sub-pixel error at silhouettes), the depth by at most their error along the ray.
   static const EmbreeScene with(mesh_field(default_field()), {}, mesh_field_stand_ins(default_field()));
+  std::printf("%zu stand-ins in use (largest error %.2f mm)\n", with.stand_in_count(), 1e3 * with.stand_in_max_error_m());
   EXPECT_GT(with.stand_in_count(), default_field().plants.size() * 6);
   EXPECT_LE(with.stand_in_max_error_m(), 0.006);
   const RgbdCamera cam(quiet(CameraVisibility::kRaster, ShadowMethod::kShadowMap));
   for (double t : {2.0, 12.0}) {
     const Eigen::Isometry3d T = camera_pose(t);
-    const PinholeView view = view_of(cam, T);
-    std::vector<uint32_t> ka(static_cast<std::size_t>(view.width * view.height)), kb(ka.size());
-    ASSERT_TRUE(default_scene().rasterize(view, 50.0f, ka.data()));
-    ASSERT_TRUE(with.rasterize(view, 50.0f, kb.data()));
-    std::size_t keys_differ = 0;
-    for (std::size_t i = 0; i < ka.size(); ++i) keys_differ += ka[i] != kb[i] ? 1 : 0;
     std::mt19937_64 rng_a(3), rng_b(3);
     const RgbdFrame a = cam.render(default_scene(), T, Illumination{}, rng_a);
     const RgbdFrame b = cam.render(with, T, Illumination{}, rng_b);
@@ -1003,15 +1082,18 @@ TEST(SimStandIn, DefaultFieldFramesWithStandInsMatchTheMeshes) {
     cv::Mat drgb;
     cv::absdiff(a.rgb8, b.rgb8, drgb);
     const cv::Mat rgb_off = drgb.reshape(1, drgb.rows * drgb.cols) > 8;
+    // Where a stand-in is drawn the depth differs a little (its surface is not the mesh's); elsewhere the same
+    // triangles give the same depth, bit for bit.
+    const int on_stand_ins = cv::countNonZero((dz > 0.0f) & same);
     const int ids_differ = static_cast<int>(n) - cv::countNonZero(same);
     const int deep = cv::countNonZero((dz > 0.03) & same);
-    std::printf("t %4.1f s: keys differ on %.2f %% of pixels, ids on %.3f %%, depth > 3 cm on %d, colour > 8 DN on %.3f %%\n",
-                t, 100.0 * static_cast<double>(keys_differ) / n, 100.0 * ids_differ / n, deep,
-                100.0 * cv::countNonZero(rgb_off) / (3.0 * n));
-    EXPECT_GT(static_cast<double>(keys_differ), 0.02 * n) << "t " << t;  // the stand-ins are drawn
+    std::printf("t %4.1f s: stand-ins on %.1f %% of the pixels, ids differ on %.3f %%, depth by > 3 cm on %d, colour by > 8 DN "
+                "on %.3f %%\n",
+                t, 100.0 * on_stand_ins / n, 100.0 * ids_differ / n, deep, 100.0 * cv::countNonZero(rgb_off) / (3.0 * n));
+    EXPECT_GT(on_stand_ins, static_cast<int>(0.01 * n)) << "t " << t;  // the stand-ins are drawn (the far field: few pixels)
     EXPECT_LE(ids_differ, static_cast<int>(0.003 * n)) << "t " << t;
     EXPECT_LE(deep, static_cast<int>(0.0005 * n)) << "t " << t;  // grazing views of a stand-in, and silhouettes
-    EXPECT_LE(cv::countNonZero(rgb_off), static_cast<int>(0.01 * 3.0 * n)) << "t " << t;
+    EXPECT_LE(cv::countNonZero(rgb_off), static_cast<int>(0.005 * 3.0 * n)) << "t " << t;
   }
 }
 

@@ -353,16 +353,108 @@ TriangleMesh mesh_stalk_stand_in(const Stalk& stalk, uint32_t plant_id, const Me
   return mesh_stalk(stalk, plant_id, p);
 }
 
-std::vector<TriangleMesh> mesh_field_stand_ins(const Field& field, const MeshParams& params) {
-  validate(params);
-  std::vector<TriangleMesh> meshes;
-  meshes.reserve(1 + field.plants.size() * 10);
-  meshes.emplace_back();  // the soil: none
-  for (const Plant& plant : field.plants) {
-    meshes.push_back(mesh_stalk_stand_in(plant.stalk, plant.plant_id, params));
-    for (const Leaf& leaf : plant.leaves) meshes.push_back(mesh_leaf_stand_in(leaf, plant.plant_id, params));
+TriangleMesh submesh(const TriangleMesh& mesh, const std::vector<uint32_t>& triangles) {
+  TriangleMesh out;
+  std::vector<int64_t> local(mesh.vertices_world.size(), -1);
+  const bool normals = !mesh.normals_world.empty();
+  for (uint32_t t : triangles) {
+    if (t >= mesh.triangles.size()) fail("submesh: triangle " + std::to_string(t) + " of " + std::to_string(mesh.triangles.size()));
+    std::array<uint32_t, 3> tri{};
+    for (std::size_t c = 0; c < 3; ++c) {
+      const uint32_t v = mesh.triangles[t][c];
+      if (local[v] < 0) {
+        local[v] = static_cast<int64_t>(out.vertices_world.size());
+        out.vertices_world.push_back(mesh.vertices_world[v]);
+        if (normals) out.normals_world.push_back(mesh.normals_world[v]);
+      }
+      tri[c] = static_cast<uint32_t>(local[v]);
+    }
+    out.triangles.push_back(tri);
+    out.instance_ids.push_back(mesh.instance_ids[t]);
+    out.object_classes.push_back(mesh.object_classes[t]);
+    out.plant_ids.push_back(mesh.plant_ids[t]);
   }
-  return meshes;
+  out.outward_closed = false;  // a part of a closed mesh is open
+  return out;
+}
+
+std::vector<StandIn> mesh_soil_stand_ins(const Soil& soil, const MeshParams& params, int tile_cells) {
+  if (tile_cells < 4 || tile_cells % 2 != 0)
+    fail("mesh_soil_stand_ins: tile_cells must be even and >= 4, got " + std::to_string(tile_cells));
+  const TriangleMesh fine = mesh_soil(soil, params);
+  const int nx = soil.nx, cells_x = soil.nx - 1, cells_y = soil.ny - 1, n = tile_cells, h = tile_cells / 2;
+  std::vector<StandIn> out;
+  for (int j0 = 0; j0 + n <= cells_y; j0 += n) {
+    for (int i0 = 0; i0 + n <= cells_x; i0 += n) {
+      StandIn st;
+      for (int j = j0; j < j0 + n; ++j) {
+        for (int i = i0; i < i0 + n; ++i) {
+          const auto cell = static_cast<uint32_t>(j * cells_x + i);
+          st.replaces.push_back(2 * cell);
+          st.replaces.push_back(2 * cell + 1);
+        }
+      }
+      TriangleMesh& m = st.mesh;
+      std::vector<int> local(static_cast<std::size_t>((n + 1) * (n + 1)), -1);
+      // Vertex (a, b) of the tile (0..n each) as a vertex of the stand-in: the fine mesh's vertex there.
+      auto vertex = [&](int a, int b) {
+        int& l = local[static_cast<std::size_t>(b * (n + 1) + a)];
+        if (l < 0) {
+          l = static_cast<int>(m.vertices_world.size());
+          const auto g = static_cast<std::size_t>((j0 + b) * nx + (i0 + a));
+          m.vertices_world.push_back(fine.vertices_world[g]);
+          if (!fine.normals_world.empty()) m.normals_world.push_back(fine.normals_world[g]);
+        }
+        return static_cast<uint32_t>(l);
+      };
+      for (int cj = 0; cj < h; ++cj) {
+        for (int ci = 0; ci < h; ++ci) {
+          const int a = 2 * ci, b = 2 * cj;
+          // The cell's outline counter-clockwise seen from above (+z, as mesh_soil() winds its triangles), with
+          // the midpoint of each edge on the tile's boundary; the corners A, B, C, D are outline[0, 2, 4, 6].
+          std::array<std::pair<int, int>, 8> outline{{{a, b}, {a + 1, b}, {a + 2, b}, {a + 2, b + 1}, {a + 2, b + 2}, {a + 1, b + 2}, {a, b + 2}, {a, b + 1}}};
+          const bool mid[4] = {cj == 0, ci == h - 1, cj == h - 1, ci == 0};  // bottom, right, top, left
+          // Fan from the corner that touches no edge with a midpoint (h >= 2: the midpoints sit on at most two
+          // adjacent edges, so the opposite corner is free): C (4) unless right or top has one, then ...
+          const int corner_edges[4][2] = {{3, 0}, {0, 1}, {1, 2}, {2, 3}};  // A: left, bottom; B: bottom, right; ...
+          int apex = 0;
+          for (int c : {2, 3, 0, 1}) {
+            if (!mid[corner_edges[c][0]] && !mid[corner_edges[c][1]]) {
+              apex = c;
+              break;
+            }
+          }
+          std::vector<uint32_t> ring;
+          for (int k = 0; k < 8; ++k) {
+            const int q = (2 * apex + k) % 8;
+            if (q % 2 == 1 && !mid[q / 2]) continue;  // no midpoint on that edge
+            ring.push_back(vertex(outline[static_cast<std::size_t>(q)].first, outline[static_cast<std::size_t>(q)].second));
+          }
+          for (std::size_t k = 1; k + 1 < ring.size(); ++k) m.triangles.push_back({ring[0], ring[k], ring[k + 1]});
+        }
+      }
+      label(m, 0, soil.instance_id, kClassSoil, 0);
+      out.push_back(std::move(st));
+    }
+  }
+  return out;
+}
+
+std::vector<std::vector<StandIn>> mesh_field_stand_ins(const Field& field, const MeshParams& params) {
+  validate(params);
+  std::vector<std::vector<StandIn>> out;
+  out.reserve(1 + field.plants.size() * 10);
+  out.push_back(mesh_soil_stand_ins(field.soil, params));
+  auto whole = [](TriangleMesh m) {
+    std::vector<StandIn> v;
+    if (!m.empty()) v.push_back(StandIn{{}, std::move(m)});
+    return v;
+  };
+  for (const Plant& plant : field.plants) {
+    out.push_back(whole(mesh_stalk_stand_in(plant.stalk, plant.plant_id, params)));
+    for (const Leaf& leaf : plant.leaves) out.push_back(whole(mesh_leaf_stand_in(leaf, plant.plant_id, params)));
+  }
+  return out;
 }
 
 namespace {

@@ -371,38 +371,75 @@ __attribute__((noinline)) void transform_vertices(const float* wx, const float* 
 }  // namespace
 
 void TriangleRaster::set_object(uint32_t object, const std::vector<Eigen::Vector3f>& vertices,
-                                const std::vector<std::array<uint32_t, 3>>& triangles, bool closed) {
+                                const std::vector<std::array<uint32_t, 3>>& triangles, bool closed,
+                                const std::vector<StandIn>& stand_ins) {
   if (object >= 0x80000000u) throw std::invalid_argument("TriangleRaster::set_object: object id must be < 2^31");
-  Object o = chunked(vertices, triangles, closed, "TriangleRaster::set_object");
+  auto check_indices = [](const std::vector<Eigen::Vector3f>& v, const std::vector<std::array<uint32_t, 3>>& t) {
+    for (const auto& tri : t) {
+      if (tri[0] >= v.size() || tri[1] >= v.size() || tri[2] >= v.size())
+        throw std::invalid_argument("TriangleRaster::set_object: a vertex index is out of range");
+    }
+  };
+  check_indices(vertices, triangles);
+  // Which stand-in replaces each triangle (0: none).
+  std::vector<uint32_t> owner(triangles.size(), 0);
+  for (std::size_t k = 0; k < stand_ins.size(); ++k) {
+    const StandIn& st = stand_ins[k];
+    check_indices(st.vertices, st.triangles);
+    if (!std::isfinite(st.error_m) || st.error_m < 0.0f)
+      throw std::invalid_argument("TriangleRaster::set_object: a stand-in's error_m must be finite and >= 0, got " +
+                                  std::to_string(st.error_m));
+    auto claim = [&](uint32_t t) {
+      if (t >= triangles.size())
+        throw std::invalid_argument("TriangleRaster::set_object: a stand-in replaces triangle " + std::to_string(t) +
+                                    " of an object of " + std::to_string(triangles.size()));
+      if (owner[t] != 0) throw std::invalid_argument("TriangleRaster::set_object: two stand-ins replace triangle " + std::to_string(t));
+      owner[t] = static_cast<uint32_t>(k + 1);
+    };
+    if (st.replaces.empty()) {
+      for (uint32_t t = 0; t < triangles.size(); ++t) claim(t);
+    } else {
+      for (uint32_t t : st.replaces) claim(t);
+    }
+  }
+  Object o;
+  std::vector<uint32_t> plain;
+  for (uint32_t t = 0; t < triangles.size(); ++t) {
+    if (owner[t] == 0) plain.push_back(t);
+  }
+  if (!plain.empty() || stand_ins.empty()) {
+    Object::Group g;
+    g.own = chunked(vertices, triangles, plain, closed);
+    o.groups.push_back(std::move(g));
+  }
+  for (std::size_t k = 0; k < stand_ins.size(); ++k) {
+    const StandIn& st = stand_ins[k];
+    std::vector<uint32_t> part;
+    for (uint32_t t = 0; t < triangles.size(); ++t) {
+      if (owner[t] == k + 1) part.push_back(t);
+    }
+    Object::Group g;
+    g.own = chunked(vertices, triangles, part, closed);
+    if (!part.empty()) g.stand_in = chunked(st.vertices, st.triangles, {}, st.closed);
+    g.error_m = st.error_m;
+    g.index = static_cast<uint32_t>(k + 1);
+    o.groups.push_back(std::move(g));
+  }
   if (objects_.size() <= object) objects_.resize(static_cast<std::size_t>(object) + 1);
   committed_ = false;
   objects_[object] = std::move(o);
-  if (object < stand_ins_.size()) stand_ins_[object] = Object{};
 }
 
-void TriangleRaster::set_stand_in(uint32_t object, const std::vector<Eigen::Vector3f>& vertices,
-                                  const std::vector<std::array<uint32_t, 3>>& triangles, bool closed, float error_m) {
-  if (object >= 0x80000000u) throw std::invalid_argument("TriangleRaster::set_stand_in: object id must be < 2^31");
-  if (!std::isfinite(error_m) || error_m < 0.0f)
-    throw std::invalid_argument("TriangleRaster::set_stand_in: error_m must be finite and >= 0, got " + std::to_string(error_m));
-  Object o = chunked(vertices, triangles, closed, "TriangleRaster::set_stand_in");
-  if (stand_ins_.size() <= object) {
-    stand_ins_.resize(static_cast<std::size_t>(object) + 1);
-    stand_in_error_m_.resize(stand_ins_.size(), 0.0f);
+TriangleRaster::Chunked TriangleRaster::chunked(const std::vector<Eigen::Vector3f>& vertices,
+                                                const std::vector<std::array<uint32_t, 3>>& all,
+                                                const std::vector<uint32_t>& subset, bool closed) {
+  Chunked o;
+  std::vector<std::array<uint32_t, 3>> picked;
+  if (!subset.empty()) {
+    picked.reserve(subset.size());
+    for (uint32_t t : subset) picked.push_back(all[t]);
   }
-  committed_ = false;
-  stand_ins_[object] = std::move(o);
-  stand_in_error_m_[object] = error_m;
-}
-
-TriangleRaster::Object TriangleRaster::chunked(const std::vector<Eigen::Vector3f>& vertices,
-                                               const std::vector<std::array<uint32_t, 3>>& triangles, bool closed,
-                                               const char* caller) {
-  for (const auto& t : triangles) {
-    if (t[0] >= vertices.size() || t[1] >= vertices.size() || t[2] >= vertices.size())
-      throw std::invalid_argument(std::string(caller) + ": a vertex index is out of range");
-  }
-  Object o;
+  const std::vector<std::array<uint32_t, 3>>& triangles = subset.empty() ? all : picked;
   const std::size_t n = triangles.size();
   if (n > 0) {
     std::vector<Eigen::Vector3f> centroid(n);
@@ -456,7 +493,7 @@ TriangleRaster::Object TriangleRaster::chunked(const std::vector<Eigen::Vector3f
           corner[j] = static_cast<uint16_t>(l);
         }
         o.corners.push_back(corner);
-        o.triangles.push_back(index[k]);
+        o.triangles.push_back(subset.empty() ? index[k] : subset[index[k]]);
       }
       c.vertex_count = static_cast<uint32_t>(o.vertices.size()) - c.vertex_begin;
       c.key_count = static_cast<uint32_t>(o.triangles.size()) - c.key_begin;
@@ -484,8 +521,8 @@ void TriangleRaster::commit() {
   slots_.clear();
   max_chunk_vertices_ = 0;
   lods_.assign(1, Lod{});
-  // Object o's chunks and keys appended, tagged with its lods_ entry and whether they are a stand-in's.
-  auto append = [&](const Object& o, uint32_t id, uint32_t lod, bool stand_in) {
+  // A group's chunks and keys appended, tagged with its lods_ entry and whether they are a stand-in's.
+  auto append = [&](const Chunked& o, uint32_t id, uint32_t lod, uint32_t stand_in) {
     const auto kbase = static_cast<uint32_t>(slots_.size());
     for (Chunk c : o.chunks) {
       const auto padded = (c.vertex_count + 3u) & ~3u;
@@ -499,7 +536,7 @@ void TriangleRaster::commit() {
       c.vertex_begin = vbase;
       c.key_begin += kbase;
       c.lod = lod;
-      c.stand_in = stand_in;
+      c.stand_in = stand_in != 0;
       max_chunk_vertices_ = std::max(max_chunk_vertices_, padded);
       chunks_.push_back(c);
     }
@@ -507,23 +544,25 @@ void TriangleRaster::commit() {
     for (uint32_t t : o.triangles) slots_.push_back(Slot{id, t, stand_in});
   };
   for (std::size_t id = 0; id < objects_.size(); ++id) {
-    const Object& o = objects_[id];
-    const bool has_stand_in = id < stand_ins_.size() && !stand_ins_[id].chunks.empty() && !o.chunks.empty();
-    uint32_t lod = 0;
-    if (has_stand_in) {
+    const auto oid = static_cast<uint32_t>(id);
+    for (const Object::Group& g : objects_[id].groups) {
+      if (g.stand_in.chunks.empty() || g.own.chunks.empty()) {  // nothing to stand in for, or no stand-in
+        append(g.own, oid, 0, 0);
+        continue;
+      }
       Lod l;
-      l.lo = o.chunks.front().lo;
-      l.hi = o.chunks.front().hi;
-      for (const Chunk& c : o.chunks) {
+      l.lo = g.own.chunks.front().lo;
+      l.hi = g.own.chunks.front().hi;
+      for (const Chunk& c : g.own.chunks) {
         l.lo = l.lo.cwiseMin(c.lo);
         l.hi = l.hi.cwiseMax(c.hi);
       }
-      l.error_m = stand_in_error_m_[id];
-      lod = static_cast<uint32_t>(lods_.size());
+      l.error_m = g.error_m;
+      const auto lod = static_cast<uint32_t>(lods_.size());
       lods_.push_back(l);
+      append(g.own, oid, lod, 0);
+      append(g.stand_in, oid, lod, g.index);
     }
-    append(o, static_cast<uint32_t>(id), lod, false);
-    if (has_stand_in) append(stand_ins_[id], static_cast<uint32_t>(id), lod, true);
   }
 }
 
@@ -586,7 +625,7 @@ bool TriangleRaster::render(const PinholeView& view, float max_range_m, uint32_t
   const __m128i box_clamp = _mm_setr_epi16(0, 0, static_cast<int16_t>(1 - W), static_cast<int16_t>(1 - H), 0, 0, 0, 0);
 #endif
 
-  // ---- which objects this view sees from far enough to draw their stand-ins (set_stand_in())
+  // ---- where this view sees the triangles a stand-in replaces from far enough to draw the stand-in
   s.far.assign(lods_.size(), 0);
   {
     const double f = std::max(view.fx_px, view.fy_px);

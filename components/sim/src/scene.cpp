@@ -150,8 +150,9 @@ struct EmbreeScene::Impl {
   RTCBuildQuality quality = RTC_BUILD_QUALITY_HIGH;
   TraceMode mode = TraceMode::kSingle;
   std::vector<Geometry> geometries;                  // index = Embree geomID
-  std::vector<Geometry> stand_ins;                   // index = geomID: the camera's stand-in (empty mesh: none)
-  std::vector<double> stand_in_error_m;              // index = geomID: its measured error (0: none)
+  // Per geomID the camera's stand-ins in use (TriangleRaster::Slot::stand_in - 1 indexes them) and their errors.
+  std::vector<std::vector<Geometry>> stand_ins;
+  std::vector<std::vector<double>> stand_in_error_m;
   std::unordered_map<uint32_t, unsigned> by_instance;  // instance id → geomID (single-instance meshes)
   std::size_t triangles = 0;
   TriangleRaster raster;                             // objects = geomIDs (options.raster)
@@ -265,16 +266,45 @@ struct EmbreeScene::Impl {
     check_device(device, "rtcCommitScene");
   }
 
-  /// Gives geometry `id` the camera stand-in `st` (labels checked by the constructor) where its error is
-  /// within options.stand_in_max_error_m.
-  void add_stand_in(unsigned id, const TriangleMesh& st) {
-    if (st.empty() || !(options.stand_in_max_error_m > 0.0f)) return;
+  /// The stand-ins of geometry `id` (labels checked by the constructor) whose error is within
+  /// options.stand_in_max_error_m, kept in stand_ins[id], for the raster.
+  std::vector<TriangleRaster::StandIn> accept_stand_ins(unsigned id, const std::vector<StandIn>& given) {
+    std::vector<TriangleRaster::StandIn> out;
+    stand_ins[id].clear();
+    stand_in_error_m[id].clear();
+    if (!(options.stand_in_max_error_m > 0.0f)) return out;
     const TriangleMesh& m = geometries[id].mesh;
-    const double error = std::max(max_vertex_distance_m(m, st), max_vertex_distance_m(st, m));
-    if (!(error <= static_cast<double>(options.stand_in_max_error_m))) return;
-    raster.set_stand_in(id, st.vertices_world, st.triangles, st.outward_closed, static_cast<float>(error));
-    stand_ins[id].set(st, options.smooth_normals);
-    stand_in_error_m[id] = error;
+    for (const StandIn& st : given) {
+      if (st.mesh.empty()) continue;
+      const TriangleMesh part = st.replaces.empty() ? m : submesh(m, st.replaces);
+      const double error = std::max(max_vertex_distance_m(part, st.mesh), max_vertex_distance_m(st.mesh, part));
+      if (!(error <= static_cast<double>(options.stand_in_max_error_m))) continue;
+      // Its shadows come from lattices of its (larger) triangles' points, coarser than its mesh's: a pixel takes
+      // the nearest point's answer, up to spacing / sqrt(3) away. The raster draws it where that, too, spans at
+      // most half a pixel.
+      double lattice_m = 0.0;
+      if (options.shadow_map.texel_m > 0.0f) {
+        for (const auto& t : st.mesh.triangles) {
+          const Eigen::Vector3f& a = st.mesh.vertices_world[t[0]];
+          const Eigen::Vector3f& b = st.mesh.vertices_world[t[1]];
+          const Eigen::Vector3f& c = st.mesh.vertices_world[t[2]];
+          const float longest = std::max({(b - a).norm(), (c - a).norm(), (c - b).norm()});
+          lattice_m = std::max(lattice_m, static_cast<double>(longest / static_cast<float>(lattice_steps(longest, true))) / std::sqrt(3.0));
+        }
+      }
+      TriangleRaster::StandIn r;
+      r.replaces = st.replaces;
+      r.vertices = st.mesh.vertices_world;
+      r.triangles = st.mesh.triangles;
+      r.closed = st.mesh.outward_closed;
+      r.error_m = static_cast<float>(std::max(error, lattice_m));
+      out.push_back(std::move(r));
+      Geometry g;
+      g.set(st.mesh, options.smooth_normals);
+      stand_ins[id].push_back(std::move(g));
+      stand_in_error_m[id].push_back(error);
+    }
+    return out;
   }
 
   /// Commits the raster and rebuilds key_triangles to match its keys.
@@ -284,7 +314,7 @@ struct EmbreeScene::Impl {
     key_triangles.resize(raster.slot_count());
     for (std::size_t k = 0; k < key_triangles.size(); ++k) {
       const TriangleRaster::Slot slot = raster.slot(static_cast<uint32_t>(k));
-      const Geometry& g = slot.stand_in ? stand_ins[slot.object] : geometries[slot.object];
+      const Geometry& g = slot.stand_in != 0 ? stand_ins[slot.object][slot.stand_in - 1] : geometries[slot.object];
       const auto& t = g.mesh.triangles[slot.triangle];
       KeyTriangle& kt = key_triangles[k];
       kt.v0 = g.mesh.vertices_world[t[0]];
@@ -302,7 +332,9 @@ struct EmbreeScene::Impl {
       kt.instance_id = labels.instance_id;
       kt.object_class = labels.object_class;
       kt.plant_id = labels.plant_id;
-      kt.stand_in_lift = slot.stand_in ? static_cast<uint8_t>(std::clamp(std::ceil(stand_in_error_m[slot.object] * 1e4), 1.0, 255.0)) : 0;
+      kt.stand_in_lift = slot.stand_in != 0
+                             ? static_cast<uint8_t>(std::clamp(std::ceil(stand_in_error_m[slot.object][slot.stand_in - 1] * 1e4), 1.0, 255.0))
+                             : 0;
     }
   }
 
@@ -328,6 +360,17 @@ struct EmbreeScene::Impl {
     return map_direction == direction ? map : nullptr;
   }
 
+  /// The steps of classify()'s lattice on a triangle whose longest edge is `longest` [m]: of 0.5 texel where
+  /// that takes at most kLatticeMaxSteps, else of a texel, else 0 (ask per point) or, for a stand-in's
+  /// triangle, kLatticeMaxSteps.
+  int lattice_steps(float longest, bool stand_in) const {
+    float steps = std::ceil(longest / (kLatticeSpacingTexels * options.shadow_map.texel_m));
+    if (steps > static_cast<float>(kLatticeMaxSteps)) steps = std::ceil(longest / options.shadow_map.texel_m);
+    if (stand_in && std::isfinite(steps)) steps = std::min(steps, static_cast<float>(kLatticeMaxSteps));
+    if (!(steps <= static_cast<float>(kLatticeMaxSteps))) return 0;
+    return std::max(1, static_cast<int>(steps));
+  }
+
   /// Classifies `t` for the shadow along map `m` (KeyTriangle::sun_word): SunShadowMap::triangle() of it,
   /// else its lattice where the map answers every point of it, else kSunAsk. @pre map_mutex is held.
   void classify(const SunShadowMap& m, const KeyTriangle& t) const {
@@ -342,14 +385,11 @@ struct EmbreeScene::Impl {
     // the exact band around the edges, per point.
     if (whole != SunShadowMap::Answer::kUnknown || options.shadow_map.edge_margin < 0.5f) return;
     const float longest = std::max({t.e1.norm(), t.e2.norm(), (t.e2 - t.e1).norm()});
-    float steps = std::ceil(longest / (kLatticeSpacingTexels * options.shadow_map.texel_m));
-    if (steps > static_cast<float>(kLatticeMaxSteps)) steps = std::ceil(longest / options.shadow_map.texel_m);
-    // A stand-in's triangle is seen from afar (a pixel spans more than its error), and a shadow ray from
-    // it, lifted as the camera lifts its rays, could start below the true surface: its lattice at most 17
-    // steps however large, its points lifted by its error more.
-    if (t.stand_in_lift != 0 && std::isfinite(steps)) steps = std::min(steps, static_cast<float>(kLatticeMaxSteps));
-    if (!(steps <= static_cast<float>(kLatticeMaxSteps))) return;  // too large (or not finite): per point
-    const int n = std::max(1, static_cast<int>(steps));
+    // A stand-in's triangle is seen from afar (a pixel spans more than its lattice spacing, see
+    // accept_stand_ins()), and a shadow ray from it, lifted as the camera lifts its rays, could start below the
+    // true surface: its lattice at most 17 steps however large, its points lifted by its error more.
+    const int n = lattice_steps(longest, t.stand_in_lift != 0);
+    if (n == 0) return;  // too large (or not finite): per point
     const std::size_t count = static_cast<std::size_t>(n + 1) * static_cast<std::size_t>(n + 2) / 2;
     SunShadowMap::Answer points[(kLatticeMaxSteps + 1) * (kLatticeMaxSteps + 2) / 2];
     static_assert((kLatticeMaxSteps + 1) * (kLatticeMaxSteps + 2) / 2 <= 8 * 24, "the lattice fits sun_bits");
@@ -741,7 +781,7 @@ struct EmbreeScene::Impl {
 };
 
 EmbreeScene::EmbreeScene(const std::vector<TriangleMesh>& meshes, const EmbreeSceneOptions& options,
-                         const std::vector<TriangleMesh>& stand_ins)
+                         const std::vector<std::vector<StandIn>>& stand_ins)
     : impl_(std::make_unique<Impl>()) {
   Impl& s = *impl_;
   s.bounds.setEmpty();
@@ -769,16 +809,31 @@ EmbreeScene::EmbreeScene(const std::vector<TriangleMesh>& meshes, const EmbreeSc
     throw std::invalid_argument("EmbreeSceneOptions.stand_in_max_error_m must be finite and >= 0, got " +
                                 std::to_string(options.stand_in_max_error_m));
   for (std::size_t k = 0; k < stand_ins.size(); ++k) {
-    const TriangleMesh& st = stand_ins[k];
-    if (st.empty()) continue;
-    st.check();
     const TriangleMesh& m = meshes[k];
-    auto one = [](const auto& v, const auto& x) { return std::all_of(v.begin(), v.end(), [&](const auto& y) { return y == x; }); };
-    if (m.empty() || !one(m.instance_ids, m.instance_ids[0]) || !one(m.object_classes, m.object_classes[0]) ||
-        !one(m.plant_ids, m.plant_ids[0]) || !one(st.instance_ids, m.instance_ids[0]) ||
-        !one(st.object_classes, m.object_classes[0]) || !one(st.plant_ids, m.plant_ids[0]))
-      throw std::invalid_argument("EmbreeScene: stand-in " + std::to_string(k) +
-                                  " does not carry the one instance, class and plant id of its mesh");
+    for (const StandIn& st : stand_ins[k]) {
+      if (st.mesh.empty()) continue;
+      st.mesh.check();
+      for (uint32_t t : st.replaces) {
+        if (t >= m.triangle_count())
+          throw std::invalid_argument("EmbreeScene: a stand-in of mesh " + std::to_string(k) + " replaces triangle " +
+                                      std::to_string(t) + " of " + std::to_string(m.triangle_count()));
+      }
+      // The labels of the triangles it replaces, all one set, and its own the same.
+      const uint32_t t0 = st.replaces.empty() ? 0u : st.replaces[0];
+      auto same = [&](const std::vector<uint32_t>& ids, const std::vector<uint8_t>& classes, const std::vector<uint32_t>& plants,
+                      uint32_t t) {
+        return ids[t] == m.instance_ids[t0] && classes[t] == m.object_classes[t0] && plants[t] == m.plant_ids[t0];
+      };
+      bool ok = m.triangle_count() > 0;
+      if (ok && st.replaces.empty()) {
+        for (uint32_t t = 0; t < m.triangle_count() && ok; ++t) ok = same(m.instance_ids, m.object_classes, m.plant_ids, t);
+      }
+      for (uint32_t t : st.replaces) ok = ok && same(m.instance_ids, m.object_classes, m.plant_ids, t);
+      for (uint32_t t = 0; t < st.mesh.triangle_count() && ok; ++t) ok = same(st.mesh.instance_ids, st.mesh.object_classes, st.mesh.plant_ids, t);
+      if (!ok)
+        throw std::invalid_argument("EmbreeScene: a stand-in of mesh " + std::to_string(k) +
+                                    " does not carry the one instance, class and plant id of the triangles it replaces");
+    }
   }
 
   const std::string config = "threads=" + std::to_string(options.build_threads);
@@ -822,12 +877,16 @@ EmbreeScene::EmbreeScene(const std::vector<TriangleMesh>& meshes, const EmbreeSc
       for (uint32_t iid : m.instance_ids) s.by_instance[iid] = std::numeric_limits<unsigned>::max();
     }
     s.triangles += m.triangle_count();
-    if (options.raster) s.raster.set_object(id, m.vertices_world, m.triangles, m.outward_closed);
     s.bounds.extend(g.box);
     s.geometries.push_back(std::move(g));
     s.stand_ins.emplace_back();
-    s.stand_in_error_m.push_back(0.0);
-    if (options.raster && !stand_ins.empty()) s.add_stand_in(id, stand_ins[static_cast<std::size_t>(&m - meshes.data())]);
+    s.stand_in_error_m.emplace_back();
+    if (options.raster) {
+      const std::vector<TriangleRaster::StandIn> raster_stand_ins =
+          stand_ins.empty() ? std::vector<TriangleRaster::StandIn>{}
+                            : s.accept_stand_ins(id, stand_ins[static_cast<std::size_t>(&m - meshes.data())]);
+      s.raster.set_object(id, m.vertices_world, m.triangles, m.outward_closed, raster_stand_ins);
+    }
   }
   s.commit();
   if (options.raster) s.commit_raster();
@@ -914,8 +973,8 @@ void EmbreeScene::update_object(uint32_t instance_id, const TriangleMesh& mesh) 
   s.commit();
   if (s.options.raster) {
     s.raster.set_object(id, mesh.vertices_world, mesh.triangles, mesh.outward_closed);  // drops its stand-in
-    s.stand_ins[id] = Geometry{};
-    s.stand_in_error_m[id] = 0.0;
+    s.stand_ins[id].clear();
+    s.stand_in_error_m[id].clear();
     s.commit_raster();
   }
   // The shadow map: re-cast over the old and new object (the scene is committed), or drop it when the
@@ -1086,13 +1145,17 @@ std::size_t EmbreeScene::geometry_count() const { return impl_->geometries.size(
 std::size_t EmbreeScene::triangle_count() const { return impl_->triangles; }
 
 std::size_t EmbreeScene::stand_in_count() const {
-  const auto& g = impl_->stand_ins;
-  return static_cast<std::size_t>(std::count_if(g.begin(), g.end(), [](const Geometry& x) { return !x.mesh.empty(); }));
+  std::size_t n = 0;
+  for (const auto& e : impl_->stand_in_error_m) n += e.size();
+  return n;
 }
 
 double EmbreeScene::stand_in_max_error_m() const {
-  const auto& e = impl_->stand_in_error_m;
-  return e.empty() ? 0.0 : *std::max_element(e.begin(), e.end());
+  double worst = 0.0;
+  for (const auto& e : impl_->stand_in_error_m) {
+    for (double x : e) worst = std::max(worst, x);
+  }
+  return worst;
 }
 
 }  // namespace cornfusion::sim

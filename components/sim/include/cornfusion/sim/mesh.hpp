@@ -84,6 +84,17 @@ std::vector<TriangleMesh> mesh_field(const Field& field, const MeshParams& param
 /// All meshes in one (order kept).
 TriangleMesh merge(const std::vector<TriangleMesh>& meshes);
 
+/// The triangles `triangles` of `mesh` (indices, in that order) with the vertices they use (in first-use
+/// order), their normals and labels. @throws std::invalid_argument if an index is out of range.
+TriangleMesh submesh(const TriangleMesh& mesh, const std::vector<uint32_t>& triangles);
+
+/// A coarser mesh that stands in, in a camera's far views, for some triangles of a mesh (EmbreeScene: the
+/// camera's level of detail).
+struct StandIn {
+  std::vector<uint32_t> replaces;  ///< the mesh's triangles it stands in for (indices); empty: all of them
+  TriangleMesh mesh;               ///< with the labels of those triangles
+};
+
 /// A coarser leaf for far views (a camera's stand-in, EmbreeScene): the blade of mesh_leaf() through every
 /// second centreline vertex (the first and the last kept) with half the cross-section segments per half (at
 /// least 1), the sheath as mesh_leaf() makes it. Its vertices are vertices of mesh_leaf(leaf, ...); ~4x fewer
@@ -95,9 +106,16 @@ TriangleMesh mesh_leaf_stand_in(const Leaf& leaf, uint32_t plant_id, const MeshP
 /// @throws std::invalid_argument as mesh_stalk().
 TriangleMesh mesh_stalk_stand_in(const Stalk& stalk, uint32_t plant_id, const MeshParams& params = {});
 
-/// One stand-in per mesh_field() mesh, in its order: mesh_stalk_stand_in() for a stalk, mesh_leaf_stand_in()
-/// for a leaf, empty (none) for the soil.
-std::vector<TriangleMesh> mesh_field_stand_ins(const Field& field, const MeshParams& params = {});
+/// The soil in tiles of tile_cells x tile_cells cells (the grid's whole tiles; the cells of its last partial
+/// row and column of tiles have none), each with a stand-in of cells twice as large inside and the tile's own
+/// boundary vertices (the triangles of mesh_soil(soil, params) it replaces, the same vertices and normals), so
+/// that a tile and its neighbours meet without cracks whichever of them is drawn coarse. ~2.7x fewer triangles
+/// at 8 cells. @throws std::invalid_argument if tile_cells is odd or < 4, or as mesh_soil().
+std::vector<StandIn> mesh_soil_stand_ins(const Soil& soil, const MeshParams& params = {}, int tile_cells = 8);
+
+/// The stand-ins of every mesh_field() mesh, in its order: mesh_soil_stand_ins() for the soil,
+/// mesh_stalk_stand_in() for a stalk, mesh_leaf_stand_in() for a leaf (each for the whole mesh).
+std::vector<std::vector<StandIn>> mesh_field_stand_ins(const Field& field, const MeshParams& params = {});
 
 /// The largest distance from a vertex of `from` to the surface of `to` (brute force over `to`'s triangles,
 /// pruned by their bounding spheres) [m]; 0 if `from` has no vertices, +infinity if `to` has no triangles.

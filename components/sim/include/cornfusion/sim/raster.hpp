@@ -41,33 +41,39 @@ class TriangleRaster {
   struct Slot {
     uint32_t object = 0;
     uint32_t triangle = 0;
-    bool stand_in = false;  ///< a triangle of the object's stand-in (set_stand_in()), not of the object
+    uint32_t stand_in = 0;  ///< 0: the object's own triangle; k >= 1: a triangle of its stand-in k - 1 (set_object())
   };
   static constexpr uint32_t kNoKey = RasterCaster::kMissKey;
+
+  /// A coarser mesh that render() draws instead of some of an object's triangles in views from which they
+  /// lie far enough for the two to differ by at most kStandInTolerancePx: where error_m * f <= kStandInTolerancePx
+  /// * (the distance from the view's origin to the bounding box of the triangles it replaces), f the view's
+  /// larger focal length in pixels (a level of detail for the camera).
+  struct StandIn {
+    std::vector<uint32_t> replaces;  ///< the object's triangles it stands in for (indices); empty: all of them
+    std::vector<Eigen::Vector3f> vertices;
+    std::vector<std::array<uint32_t, 3>> triangles;
+    bool closed = false;  ///< as set_object()'s
+    /// No point of the triangles it replaces is farther than this from its surface and none of its points
+    /// farther than this from theirs [m] (the caller's bound; EmbreeScene measures it).
+    float error_m = 0.0f;
+  };
+  /// render()'s switch to a stand-in: its error spans at most this many pixels.
+  static constexpr float kStandInTolerancePx = 0.5f;
 
   /// Sets (replaces) object `object`'s triangles (chunked now); empty `triangles` removes it. Takes
   /// effect at commit(). `closed`: no view sees the object's back faces first (a closed surface with
   /// its triangles wound outward, (v1 - v0) x (v2 - v0) pointing out, seen from outside:
   /// TriangleMesh::outward_closed), so render() skips triangles that clearly face away from the view
   /// (the same keys: the front faces cover those rays); false: every triangle counts (sheets).
-  /// @throws std::invalid_argument if object >= 2^31 or an index is >= vertices.size().
+  /// `stand_ins`: coarser meshes for far views, each for its own triangles of the object (the keys of theirs
+  /// say so in slot().stand_in); render_parallel() ignores them (a shadow map stays the object's).
+  /// @throws std::invalid_argument if object >= 2^31, an index is >= vertices.size() (the object's or a
+  ///         stand-in's), a stand-in replaces a triangle that is not the object's or that another one
+  ///         replaces, or an error_m is not finite and >= 0.
   void set_object(uint32_t object, const std::vector<Eigen::Vector3f>& vertices,
-                  const std::vector<std::array<uint32_t, 3>>& triangles, bool closed = false);
-
-  /// Sets (replaces) the stand-in of object `object` for far views: a coarser mesh of it that render()
-  /// draws instead of the object in views from which the object lies far enough for the two to differ by
-  /// at most kStandInTolerancePx: where error_m * f <= kStandInTolerancePx * (the distance from the view's
-  /// origin to the object's bounding box), f the view's larger focal length in pixels. `error_m`: no point of
-  /// the object is farther than this from the stand-in's surface (the caller's bound; EmbreeScene measures
-  /// it). Its keys' slots say stand_in. render_parallel() ignores stand-ins (a shadow map stays the
-  /// object's). set_object() removes the object's stand-in; empty `triangles` removes it too. Takes effect
-  /// at commit().
-  /// @throws std::invalid_argument if object >= 2^31, an index is >= vertices.size() or error_m is not
-  ///         finite and >= 0.
-  void set_stand_in(uint32_t object, const std::vector<Eigen::Vector3f>& vertices,
-                    const std::vector<std::array<uint32_t, 3>>& triangles, bool closed, float error_m);
-  /// render()'s switch to a stand-in: its error spans at most this many pixels.
-  static constexpr float kStandInTolerancePx = 0.5f;
+                  const std::vector<std::array<uint32_t, 3>>& triangles, bool closed = false,
+                  const std::vector<StandIn>& stand_ins = {});
 
   /// Makes the objects set since the last commit() visible to render(); keys from earlier render()
   /// calls are invalid afterwards. Cost: O(total triangles) (the flat tables are rebuilt).
@@ -108,34 +114,43 @@ class TriangleRaster {
   struct Chunk {
     Eigen::Vector3f lo = Eigen::Vector3f::Zero();  ///< bounding box, world
     Eigen::Vector3f hi = Eigen::Vector3f::Zero();
-    uint32_t vertex_begin = 0;  ///< into Object::vertices, or (flat, a multiple of 4) into vx_, vy_, vz_
+    uint32_t vertex_begin = 0;  ///< into Chunked::vertices, or (flat, a multiple of 4) into vx_, vy_, vz_
     uint32_t vertex_count = 0;
     uint32_t key_begin = 0;  ///< into corners_ and slots_
     uint32_t key_count = 0;
     bool cull_back_faces = false;  ///< set_object(closed)
-    bool stand_in = false;         ///< a chunk of a stand-in (drawn where its object's lods_ entry is far)
-    uint32_t lod = 0;              ///< into lods_: the object has a stand-in; 0 = none (always drawn)
+    bool stand_in = false;         ///< a chunk of a stand-in (drawn where its lods_ entry is far)
+    uint32_t lod = 0;              ///< into lods_: of a stand-in or of the triangles it replaces; 0 = neither (always drawn)
   };
-  /// An object with a stand-in: its bounding box (world) and the stand-in's error.
+  /// A stand-in: the bounding box (world) of the triangles it replaces, and its error.
   struct Lod {
     Eigen::Vector3f lo = Eigen::Vector3f::Zero();
     Eigen::Vector3f hi = Eigen::Vector3f::Zero();
     float error_m = 0.0f;
   };
-  /// One object's chunks, with chunk-relative vertex and key ranges.
-  struct Object {
+  /// Triangles in chunks, with chunk-relative vertex and key ranges.
+  struct Chunked {
     std::vector<Chunk> chunks;
     std::vector<Eigen::Vector3f> vertices;
     std::vector<std::array<uint16_t, 3>> corners;  ///< chunk-local vertex indices per triangle
-    std::vector<uint32_t> triangles;               ///< the object's triangle index per key
+    std::vector<uint32_t> triangles;               ///< per key: its triangle index (into the object's or the stand-in's)
   };
-  /// `triangles` in chunks of nearby triangles (set_object(), set_stand_in()).
-  static Object chunked(const std::vector<Eigen::Vector3f>& vertices, const std::vector<std::array<uint32_t, 3>>& triangles,
-                        bool closed, const char* caller);
+  /// triangles[subset] (all if subset is empty) in chunks of nearby triangles; Chunked::triangles keeps their
+  /// indices into `triangles`.
+  static Chunked chunked(const std::vector<Eigen::Vector3f>& vertices, const std::vector<std::array<uint32_t, 3>>& triangles,
+                         const std::vector<uint32_t>& subset, bool closed);
+  /// One object: its triangles in groups, each with its stand-in (or none).
+  struct Object {
+    struct Group {
+      Chunked own;       ///< the object's triangles it holds
+      Chunked stand_in;  ///< empty: none (own is always drawn)
+      float error_m = 0.0f;
+      uint32_t index = 0;  ///< 1 + the stand-in's index in set_object()'s stand_ins; 0: the triangles none replaces
+    };
+    std::vector<Group> groups;
+  };
   std::vector<Object> objects_;  ///< index = object id
-  std::vector<Object> stand_ins_;         ///< index = object id (empty: none)
-  std::vector<float> stand_in_error_m_;  ///< index = object id
-  std::vector<Lod> lods_;                ///< [0] unused; one per object with a stand-in (rebuilt by commit())
+  std::vector<Lod> lods_;        ///< [0] unused; one per stand-in (rebuilt by commit())
   // All objects' chunks side by side (rebuilt by set_object()).
   std::vector<Chunk> chunks_;
   std::vector<float> vx_, vy_, vz_;  ///< chunk vertices (structure of arrays; each chunk's padded to 4)

@@ -74,16 +74,18 @@ struct EmbreeSceneOptions {
 class EmbreeScene final : public RayCaster, public RasterCaster {
  public:
   /// Builds the scene (BVH build on at most options.build_threads threads). Empty meshes are skipped.
-  /// `stand_ins`: empty, or one per mesh (empty: none; mesh_field_stand_ins()): a coarser mesh of the same
-  /// object, with its labels, that the camera's raster draws instead where the view is far enough for the
-  /// two to differ by at most TriangleRaster::kStandInTolerancePx (the error measured here, both ways at the
-  /// vertices: max_vertex_distance_m(); used where it is at most options.stand_in_max_error_m). Rays, the
-  /// LiDAR, the shadow map and the hits of resolve()'s rays always see the meshes themselves.
+  /// `stand_ins`: empty, or per mesh its stand-ins (mesh_field_stand_ins()): coarser meshes of some of its
+  /// triangles, with their labels, that the camera's raster draws instead where the view is far enough for
+  /// the two to differ by at most TriangleRaster::kStandInTolerancePx. The error is measured here, both ways at
+  /// the vertices (max_vertex_distance_m()); a stand-in is used where it is at most
+  /// options.stand_in_max_error_m. Rays (the LiDAR, resolve()'s fallback rays) and the shadow map always see
+  /// the meshes themselves.
   /// @throws std::invalid_argument on an inconsistent mesh (TriangleMesh::check) or bad options, if
-  ///         stand_ins is neither empty nor of meshes.size(), or a stand-in is inconsistent or does not carry
-  ///         its mesh's one set of labels; std::runtime_error if Embree fails (device creation, out of memory).
+  ///         stand_ins is neither empty nor of meshes.size(), or a stand-in is inconsistent, replaces a
+  ///         triangle its mesh does not have, or does not carry the one instance, class and plant id of the
+  ///         triangles it replaces; std::runtime_error if Embree fails (device creation, out of memory).
   explicit EmbreeScene(const std::vector<TriangleMesh>& meshes, const EmbreeSceneOptions& options = {},
-                       const std::vector<TriangleMesh>& stand_ins = {});
+                       const std::vector<std::vector<StandIn>>& stand_ins = {});
   ~EmbreeScene() override;
   EmbreeScene(const EmbreeScene&) = delete;
   EmbreeScene& operator=(const EmbreeScene&) = delete;
@@ -159,7 +161,7 @@ class EmbreeScene final : public RayCaster, public RasterCaster {
   TraceMode trace_mode() const;
   std::size_t geometry_count() const;
   std::size_t triangle_count() const;
-  /// How many objects have a camera stand-in in use (see the constructor), and their largest error [m].
+  /// How many camera stand-ins are in use (see the constructor), and their largest error [m].
   std::size_t stand_in_count() const;
   double stand_in_max_error_m() const;
 
