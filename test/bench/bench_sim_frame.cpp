@@ -7,8 +7,10 @@
 // Thread CPU time (CLOCK_THREAD_CPUTIME_ID), medians (and minima) over `rounds` x 12 poses along the
 // default trajectory. On a shared VM the steal time counts as the thread's CPU time: the minima are
 // closer to an idle machine, the medians are what the run gave; compare ratios within one run.
-// Usage: bench_sim_frame [rounds (default 3)] [--leaf-points N] [--leaf-half-samples N] [--soil-cell M]
-//        [--stalk-sides N] [--rows-per-side N] [--edge-margin X] [--checksum]
+// The scene has the simulator's camera stand-ins (mesh_field_stand_ins(); the raster paths draw them far off).
+// Usage: bench_sim_frame [rounds (default 3)] [--no-stand-ins] [--leaf-points N] [--leaf-half-samples N]
+//        [--soil-cell M] [--stalk-sides N] [--rows-per-side N] [--edge-margin X] [--checksum]
+// --no-stand-ins: the scene without them (what a frame cost before them).
 // --checksum prints a hash (FNV-1a) of each camera path's images at every pose of the first round: two builds
 // (SSE2 and CORNFUSION_SIM_NO_SIMD, say) that print the same checksums rendered the same frames bit for bit.
 // The options are experiments, not the simulator's defaults: coarser meshes everywhere (FieldParams::
@@ -82,6 +84,7 @@ int main(int argc, char** argv) {
   so.build_threads = 1;
   std::string variant;
   bool checksum = false;
+  bool stand_ins = true;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const bool has_value = i + 1 < argc;
@@ -99,6 +102,10 @@ int main(int argc, char** argv) {
       so.shadow_map.edge_margin = static_cast<float>(std::atof(argv[++i]));
     } else if (a == "--checksum") {
       checksum = true;
+      continue;
+    } else if (a == "--no-stand-ins") {
+      stand_ins = false;
+      variant += " " + a;
       continue;
     } else if (!a.empty() && a[0] != '-') {
       rounds = std::max(1, std::atoi(a.c_str()));
@@ -126,7 +133,7 @@ int main(int argc, char** argv) {
   const cs::Field field = cs::generate_field(fp);
   const std::vector<cs::TriangleMesh> meshes = cs::mesh_field(field, mp);
   const double t1 = thread_cpu_ms();
-  cs::EmbreeScene scene(meshes, so);
+  cs::EmbreeScene scene(meshes, so, stand_ins ? cs::mesh_field_stand_ins(field, mp) : std::vector<std::vector<cs::StandIn>>{});
   const double t2 = thread_cpu_ms();
   const Eigen::Vector3f sun = cs::Illumination{}.sun_direction_world.normalized().cast<float>();
   scene.prepare_shadow_map(sun);
@@ -135,6 +142,7 @@ int main(int argc, char** argv) {
               "sun shadow map (%.0f mm texels) %.0f ms\n",
               scene.geometry_count(), scene.triangle_count(), t1 - t0, t2 - t1, 1e3 * static_cast<double>(so.shadow_map.texel_m),
               t3 - t2);
+  std::printf("camera stand-ins: %zu (largest error %.2f mm)\n", scene.stand_in_count(), 1e3 * scene.stand_in_max_error_m());
 
   const cs::Extrinsics rig = cs::make_extrinsics(cs::RigParams{});
   cs::TrajectoryParams tp;

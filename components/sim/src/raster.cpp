@@ -403,21 +403,17 @@ void TriangleRaster::set_object(uint32_t object, const std::vector<Eigen::Vector
     }
   }
   Object o;
-  std::vector<uint32_t> plain;
-  for (uint32_t t = 0; t < triangles.size(); ++t) {
-    if (owner[t] == 0) plain.push_back(t);
-  }
-  if (!plain.empty() || stand_ins.empty()) {
+  // parts[0]: the triangles no stand-in replaces; parts[k]: stand-in k - 1's (in the object's order).
+  std::vector<std::vector<uint32_t>> parts(stand_ins.size() + 1);
+  for (uint32_t t = 0; t < triangles.size(); ++t) parts[owner[t]].push_back(t);
+  if (!parts[0].empty() || stand_ins.empty()) {
     Object::Group g;
-    g.own = chunked(vertices, triangles, plain, closed);
+    g.own = chunked(vertices, triangles, parts[0], closed);
     o.groups.push_back(std::move(g));
   }
   for (std::size_t k = 0; k < stand_ins.size(); ++k) {
     const StandIn& st = stand_ins[k];
-    std::vector<uint32_t> part;
-    for (uint32_t t = 0; t < triangles.size(); ++t) {
-      if (owner[t] == k + 1) part.push_back(t);
-    }
+    const std::vector<uint32_t>& part = parts[k + 1];
     Object::Group g;
     g.own = chunked(vertices, triangles, part, closed);
     if (!part.empty()) g.stand_in = chunked(st.vertices, st.triangles, {}, st.closed);

@@ -862,6 +862,9 @@ EmbreeScene::EmbreeScene(const std::vector<TriangleMesh>& meshes, const EmbreeSc
       s.mode = options.trace;
   }
 
+  s.geometries.reserve(meshes.size());  // (moved, not copied, as it grows)
+  s.stand_ins.reserve(meshes.size());
+  s.stand_in_error_m.reserve(meshes.size());
   for (const auto& m : meshes) {
     if (m.empty()) continue;
     const auto id = static_cast<unsigned>(s.geometries.size());

@@ -13,8 +13,10 @@
 // Objects are split into chunks of at most 64 nearby triangles whose bounding boxes are culled
 // against the view frustum; chunks are drawn near to far and skipped, as are single triangles, where
 // a coarse depth buffer (4 x 4 pixel tiles) shows them hidden. SSE2 where available (scalar code
-// otherwise: the same results). Back faces of closed objects (set_object()) are skipped. Cost over the
-// default field: ~12-18 ms per 640 x 480 view. render_parallel() rasterises the same triangles along
+// otherwise: the same results). Back faces of closed objects (set_object()) are skipped. Objects may come
+// with stand-ins (a level of detail): coarser meshes drawn instead of some of their triangles in views from
+// which the difference spans at most half a pixel (StandIn). Cost over the default field with the simulator's
+// stand-ins: ~4-8 ms per 640 x 480 view (bench_sim_frame). render_parallel() rasterises the same triangles along
 // parallel lines (a sun shadow map's first hits, shadow_map.hpp).
 //
 // Same inputs, same keys: the raster is deterministic.

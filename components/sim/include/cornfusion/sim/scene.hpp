@@ -65,7 +65,8 @@ struct EmbreeSceneOptions {
 /// update_object(): the raster's copy of the object is replaced (its flat tables are rebuilt: a few ms
 /// over the default field), and the map's texels over the old and the new object are re-cast (the map
 /// is dropped, to be rebuilt on next use, when the object leaves the bounding box it was built for).
-/// The raster skips the back faces of meshes marked TriangleMesh::outward_closed (mesh_stalk()'s).
+/// The raster skips the back faces of meshes marked TriangleMesh::outward_closed (mesh_stalk()'s), and
+/// draws the meshes' camera stand-ins (the constructor's third argument) where they are far enough.
 ///
 /// Thread safety: cast(), occluded(), rasterize(), resolve() and occluded_parallel() may run
 /// concurrently from several threads (resolve() calls with a sun direction take turns on a lock);
