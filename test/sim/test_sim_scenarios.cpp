@@ -85,6 +85,17 @@ TEST_F(ScenarioTest, EveryScenarioLoadsAndBuilds) {
   }
 }
 
+TEST_F(ScenarioTest, CameraStandInsAreOnByDefaultAndCanBeSwitchedOff) {
+  sim::SimulationParams p = load("field_row");
+  small_camera(p, 64, 48);
+  EXPECT_TRUE(p.camera_stand_ins);
+  const sim::Simulation with(p);
+  EXPECT_GT(with.scene().stand_in_count(), with.field().plants.size());  // leaves, stalks, soil tiles
+  p.camera_stand_ins = false;
+  const sim::Simulation without(p);
+  EXPECT_EQ(without.scene().stand_in_count(), 0u);
+}
+
 TEST_F(ScenarioTest, FieldRowSitesSeeEightPlantsAheadTwoMorePerSite) {
   sim::SimulationParams p = load("field_row");
   small_camera(p);

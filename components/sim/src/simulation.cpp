@@ -232,7 +232,9 @@ Simulation::Simulation(const SimulationParams& params) : p_(params) {
   EmbreeSceneOptions so;
   so.build_threads = 1;
   so.dynamic = standing(p_.scenario);  // objects move: rebuild only what changed
-  scene_ = std::make_unique<EmbreeScene>(meshes_, so, mesh_field_stand_ins(field_));
+  // The camera's stand-ins (a level of detail): only its raster draws them, where they differ by < 0.5 px.
+  scene_ = std::make_unique<EmbreeScene>(meshes_, so,
+                                         p_.camera_stand_ins ? mesh_field_stand_ins(field_) : std::vector<std::vector<StandIn>>{});
 
   extrinsics_ = make_extrinsics(rig_params(p_, false));
   published_ = make_extrinsics(rig_params(p_, true));

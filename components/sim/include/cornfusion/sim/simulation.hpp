@@ -127,6 +127,7 @@ struct SimulationParams {
   double depth_correlated_fraction = 0.5;
   int depth_correlation_px = 32;
   bool camera_shadows = true;
+  bool camera_stand_ins = true;  ///< the camera's raster draws far objects' stand-ins (sub-pixel; EmbreeScene)
   double sun_irradiance = 1.0;
   double ambient = 0.35;
   bool lighting_changes = true;
@@ -374,6 +375,9 @@ void SimulationParams::describe(B& p) {
   p.field("depth_correlation_px", &P::depth_correlation_px, "cell size of the correlated depth error [px]")
       .range(1, 4096);
   p.field("camera_shadows", &P::camera_shadows, "sun shadows in the colour image");
+  p.field("camera_stand_ins", &P::camera_stand_ins,
+          "the camera draws coarser stand-ins of far leaves, stalks and soil where they differ by < 0.5 px (false: the "
+          "meshes at every distance; the LiDAR always sees the meshes)");
   p.field("sun_irradiance", &P::sun_irradiance, "direct light, relative (0 = indoors)").range(0.0, 10.0);
   p.field("ambient", &P::ambient, "sky / room light, relative").range(0.0, 10.0);
   p.field("lighting_changes", &P::lighting_changes, "exposure drift and clouds over the sun over time");
