@@ -166,7 +166,7 @@ struct EmbreeScene::Impl {
     bool ng_valid = false;                          // e1 x e2 has a non-zero length
     bool smooth = false;
     uint8_t object_class = 0;
-    uint8_t stand_in_lift = 0;  // a stand-in's: its error in 0.1 mm, added to its shadow queries' lift (0: none)
+    bool stand_in = false;  // a camera stand-in's triangle (its lattice: at most 17 steps however large)
     uint32_t instance_id = 0, plant_id = 0;
     // The shadow along the map's direction (resolve() with a sun direction), in the record's second cache
     // line, which resolve() reads anyway: valid where sun_generation is Impl::sun_generation. sun_word =
@@ -183,7 +183,7 @@ struct EmbreeScene::Impl {
   static_assert(offsetof(KeyTriangle, e1) == 12 && offsetof(KeyTriangle, corner_normals) == 36 &&
                     offsetof(KeyTriangle, ng) == 72 && offsetof(KeyTriangle, ng_valid) == 84 &&
                     offsetof(KeyTriangle, smooth) == 85 && offsetof(KeyTriangle, object_class) == 86 &&
-                    offsetof(KeyTriangle, stand_in_lift) == 87 &&
+                    offsetof(KeyTriangle, stand_in) == 87 &&
                     offsetof(KeyTriangle, instance_id) == 88 && offsetof(KeyTriangle, plant_id) == 92 &&
                     sizeof(bool) == 1 && sizeof(KeyTriangle) == 128,
                 "KeyTriangle's fields are not where resolve() loads them");
@@ -332,9 +332,7 @@ struct EmbreeScene::Impl {
       kt.instance_id = labels.instance_id;
       kt.object_class = labels.object_class;
       kt.plant_id = labels.plant_id;
-      kt.stand_in_lift = slot.stand_in != 0
-                             ? static_cast<uint8_t>(std::clamp(std::ceil(stand_in_error_m[slot.object][slot.stand_in - 1] * 1e4), 1.0, 255.0))
-                             : 0;
+      kt.stand_in = slot.stand_in != 0;
     }
   }
 
@@ -386,14 +384,13 @@ struct EmbreeScene::Impl {
     if (whole != SunShadowMap::Answer::kUnknown || options.shadow_map.edge_margin < 0.5f) return;
     const float longest = std::max({t.e1.norm(), t.e2.norm(), (t.e2 - t.e1).norm()});
     // A stand-in's triangle is seen from afar (a pixel spans more than its lattice spacing, see
-    // accept_stand_ins()), and a shadow ray from it, lifted as the camera lifts its rays, could start below the
-    // true surface: its lattice at most 17 steps however large, its points lifted by its error more.
-    const int n = lattice_steps(longest, t.stand_in_lift != 0);
+    // accept_stand_ins()): its lattice has at most 17 steps however large the triangle.
+    const int n = lattice_steps(longest, t.stand_in);
     if (n == 0) return;  // too large (or not finite): per point
     const std::size_t count = static_cast<std::size_t>(n + 1) * static_cast<std::size_t>(n + 2) / 2;
     SunShadowMap::Answer points[(kLatticeMaxSteps + 1) * (kLatticeMaxSteps + 2) / 2];
     static_assert((kLatticeMaxSteps + 1) * (kLatticeMaxSteps + 2) / 2 <= 8 * 24, "the lattice fits sun_bits");
-    m.triangle_points(a, b, c, n, kLatticeLiftM + 1e-4f * static_cast<float>(t.stand_in_lift), points);
+    m.triangle_points(a, b, c, n, kLatticeLiftM, points);
     std::array<uint8_t, 24> bits{};
     for (std::size_t q = 0; q < count; ++q) {
       if (points[q] == SunShadowMap::Answer::kUnknown) return;  // too oblique a receiver, or degenerate

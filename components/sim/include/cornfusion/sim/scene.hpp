@@ -50,10 +50,10 @@ struct EmbreeSceneOptions {
   /// rasterised from the raster's triangles with options.raster (~0.13 s there), else by rays (~0.3 s).
   ShadowMapParams shadow_map;
   /// Camera stand-ins (the constructor's `stand_ins`): one is used only where no vertex of it or of its mesh
-  /// lies farther than this from the other's surface [m]. resolve()'s sun answers on a stand-in lift their
-  /// shadow queries by its error (so it does not shadow itself), and SunShadowMap::triangle() tells a
-  /// shadowed triangle by an occluder >= 8.5 mm above its plane: errors must stay below that. At 6 mm a
-  /// stand-in is drawn from ~7.4 m on (640 x 480 D435 colour view). 0: no stand-ins.
+  /// lies farther than this from the other's surface [m]. resolve()'s sun answers on a stand-in come from the
+  /// map of the meshes, and SunShadowMap::triangle() tells a shadowed triangle by an occluder >= 8.5 mm above
+  /// its plane: a stand-in's error must stay below that, or its own mesh would shadow it. At 6 mm a stand-in
+  /// is drawn from ~7.4 m on (640 x 480 D435 colour view). 0: no stand-ins.
   float stand_in_max_error_m = 0.006f;
 };
 
