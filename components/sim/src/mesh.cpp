@@ -4,10 +4,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <type_traits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include <Eigen/Geometry>
 
@@ -414,9 +414,11 @@ std::vector<StandIn> mesh_soil_stand_ins(const Soil& soil, const MeshParams& par
           // the midpoint of each edge on the tile's boundary; the corners A, B, C, D are outline[0, 2, 4, 6].
           std::array<std::pair<int, int>, 8> outline{{{a, b}, {a + 1, b}, {a + 2, b}, {a + 2, b + 1}, {a + 2, b + 2}, {a + 1, b + 2}, {a, b + 2}, {a, b + 1}}};
           const bool mid[4] = {cj == 0, ci == h - 1, cj == h - 1, ci == 0};  // bottom, right, top, left
-          // Fan from the corner that touches no edge with a midpoint (h >= 2: the midpoints sit on at most two
-          // adjacent edges, so the opposite corner is free): C (4) unless right or top has one, then ...
-          const int corner_edges[4][2] = {{3, 0}, {0, 1}, {1, 2}, {2, 3}};  // A: left, bottom; B: bottom, right; ...
+          // Fan from a corner that touches no edge with a midpoint (h >= 2: the midpoints sit on at most two
+          // adjacent edges, so the opposite corner is free), tried in the order C, D, A, B; an inner cell fans from
+          // C, its diagonal A-C as mesh_soil()'s. Corner c's edges: A left, bottom; B bottom, right; C right, top;
+          // D top, left.
+          const int corner_edges[4][2] = {{3, 0}, {0, 1}, {1, 2}, {2, 3}};
           int apex = 0;
           for (int c : {2, 3, 0, 1}) {
             if (!mid[corner_edges[c][0]] && !mid[corner_edges[c][1]]) {

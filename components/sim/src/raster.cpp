@@ -406,7 +406,7 @@ void TriangleRaster::set_object(uint32_t object, const std::vector<Eigen::Vector
   // parts[0]: the triangles no stand-in replaces; parts[k]: stand-in k - 1's (in the object's order).
   std::vector<std::vector<uint32_t>> parts(stand_ins.size() + 1);
   for (uint32_t t = 0; t < triangles.size(); ++t) parts[owner[t]].push_back(t);
-  if (!parts[0].empty() || stand_ins.empty()) {
+  if (!parts[0].empty()) {
     Object::Group g;
     g.own = chunked(vertices, triangles, parts[0], closed);
     o.groups.push_back(std::move(g));
@@ -416,7 +416,11 @@ void TriangleRaster::set_object(uint32_t object, const std::vector<Eigen::Vector
     const std::vector<uint32_t>& part = parts[k + 1];
     Object::Group g;
     g.own = chunked(vertices, triangles, part, closed);
-    if (!part.empty()) g.stand_in = chunked(st.vertices, st.triangles, {}, st.closed);
+    if (!part.empty()) {
+      std::vector<uint32_t> every(st.triangles.size());
+      std::iota(every.begin(), every.end(), 0u);
+      g.stand_in = chunked(st.vertices, st.triangles, every, st.closed);
+    }
     g.error_m = st.error_m;
     g.index = static_cast<uint32_t>(k + 1);
     o.groups.push_back(std::move(g));
@@ -430,17 +434,12 @@ TriangleRaster::Chunked TriangleRaster::chunked(const std::vector<Eigen::Vector3
                                                 const std::vector<std::array<uint32_t, 3>>& all,
                                                 const std::vector<uint32_t>& subset, bool closed) {
   Chunked o;
-  std::vector<std::array<uint32_t, 3>> picked;
-  if (!subset.empty()) {
-    picked.reserve(subset.size());
-    for (uint32_t t : subset) picked.push_back(all[t]);
-  }
-  const std::vector<std::array<uint32_t, 3>>& triangles = subset.empty() ? all : picked;
-  const std::size_t n = triangles.size();
+  auto triangle = [&](std::size_t k) -> const std::array<uint32_t, 3>& { return all[subset[k]]; };
+  const std::size_t n = subset.size();
   if (n > 0) {
     std::vector<Eigen::Vector3f> centroid(n);
     for (std::size_t k = 0; k < n; ++k) {
-      const auto& t = triangles[k];
+      const auto& t = triangle(k);
       centroid[k] = (vertices[t[0]] + vertices[t[1]] + vertices[t[2]]) / 3.0f;
     }
     std::vector<uint32_t> index(n);
@@ -478,7 +477,7 @@ TriangleRaster::Chunked TriangleRaster::chunked(const std::vector<Eigen::Vector3
       c.key_begin = static_cast<uint32_t>(o.triangles.size());
       std::sort(index.begin() + static_cast<std::ptrdiff_t>(r.begin), index.begin() + static_cast<std::ptrdiff_t>(r.end));
       for (std::size_t k = r.begin; k < r.end; ++k) {
-        const auto& t = triangles[index[k]];
+        const auto& t = triangle(index[k]);
         std::array<uint16_t, 3> corner{};
         for (std::size_t j = 0; j < 3; ++j) {
           int32_t& l = local[t[j]];
@@ -489,7 +488,7 @@ TriangleRaster::Chunked TriangleRaster::chunked(const std::vector<Eigen::Vector3
           corner[j] = static_cast<uint16_t>(l);
         }
         o.corners.push_back(corner);
-        o.triangles.push_back(subset.empty() ? index[k] : subset[index[k]]);
+        o.triangles.push_back(subset[index[k]]);
       }
       c.vertex_count = static_cast<uint32_t>(o.vertices.size()) - c.vertex_begin;
       c.key_count = static_cast<uint32_t>(o.triangles.size()) - c.key_begin;
@@ -499,7 +498,7 @@ TriangleRaster::Chunked TriangleRaster::chunked(const std::vector<Eigen::Vector3
         c.hi = c.hi.cwiseMax(o.vertices[k]);
       }
       for (std::size_t k = r.begin; k < r.end; ++k) {
-        for (uint32_t vi : triangles[index[k]]) local[vi] = -1;
+        for (uint32_t vi : triangle(index[k])) local[vi] = -1;
       }
       o.chunks.push_back(c);
     }

@@ -150,9 +150,13 @@ struct EmbreeScene::Impl {
   RTCBuildQuality quality = RTC_BUILD_QUALITY_HIGH;
   TraceMode mode = TraceMode::kSingle;
   std::vector<Geometry> geometries;                  // index = Embree geomID
-  // Per geomID the camera's stand-ins in use (TriangleRaster::Slot::stand_in - 1 indexes them) and their errors.
-  std::vector<std::vector<Geometry>> stand_ins;
-  std::vector<std::vector<double>> stand_in_error_m;
+  // Per geomID the camera's stand-ins in use (TriangleRaster::Slot::stand_in - 1 indexes them), with their
+  // measured errors.
+  struct KeptStandIn {
+    Geometry geometry;
+    double error_m = 0.0;
+  };
+  std::vector<std::vector<KeptStandIn>> stand_ins;
   std::unordered_map<uint32_t, unsigned> by_instance;  // instance id → geomID (single-instance meshes)
   std::size_t triangles = 0;
   TriangleRaster raster;                             // objects = geomIDs (options.raster)
@@ -271,7 +275,6 @@ struct EmbreeScene::Impl {
   std::vector<TriangleRaster::StandIn> accept_stand_ins(unsigned id, const std::vector<StandIn>& given) {
     std::vector<TriangleRaster::StandIn> out;
     stand_ins[id].clear();
-    stand_in_error_m[id].clear();
     if (!(options.stand_in_max_error_m > 0.0f)) return out;
     const TriangleMesh& m = geometries[id].mesh;
     for (const StandIn& st : given) {
@@ -299,10 +302,10 @@ struct EmbreeScene::Impl {
       r.closed = st.mesh.outward_closed;
       r.error_m = static_cast<float>(std::max(error, lattice_m));
       out.push_back(std::move(r));
-      Geometry g;
-      g.set(st.mesh, options.smooth_normals);
-      stand_ins[id].push_back(std::move(g));
-      stand_in_error_m[id].push_back(error);
+      KeptStandIn kept;
+      kept.geometry.set(st.mesh, options.smooth_normals);
+      kept.error_m = error;
+      stand_ins[id].push_back(std::move(kept));
     }
     return out;
   }
@@ -314,7 +317,7 @@ struct EmbreeScene::Impl {
     key_triangles.resize(raster.slot_count());
     for (std::size_t k = 0; k < key_triangles.size(); ++k) {
       const TriangleRaster::Slot slot = raster.slot(static_cast<uint32_t>(k));
-      const Geometry& g = slot.stand_in != 0 ? stand_ins[slot.object][slot.stand_in - 1] : geometries[slot.object];
+      const Geometry& g = slot.stand_in != 0 ? stand_ins[slot.object][slot.stand_in - 1].geometry : geometries[slot.object];
       const auto& t = g.mesh.triangles[slot.triangle];
       KeyTriangle& kt = key_triangles[k];
       kt.v0 = g.mesh.vertices_world[t[0]];
@@ -861,7 +864,6 @@ EmbreeScene::EmbreeScene(const std::vector<TriangleMesh>& meshes, const EmbreeSc
 
   s.geometries.reserve(meshes.size());  // (moved, not copied, as it grows)
   s.stand_ins.reserve(meshes.size());
-  s.stand_in_error_m.reserve(meshes.size());
   for (const auto& m : meshes) {
     if (m.empty()) continue;
     const auto id = static_cast<unsigned>(s.geometries.size());
@@ -880,7 +882,6 @@ EmbreeScene::EmbreeScene(const std::vector<TriangleMesh>& meshes, const EmbreeSc
     s.bounds.extend(g.box);
     s.geometries.push_back(std::move(g));
     s.stand_ins.emplace_back();
-    s.stand_in_error_m.emplace_back();
     if (options.raster) {
       const std::vector<TriangleRaster::StandIn> raster_stand_ins =
           stand_ins.empty() ? std::vector<TriangleRaster::StandIn>{}
@@ -974,7 +975,6 @@ void EmbreeScene::update_object(uint32_t instance_id, const TriangleMesh& mesh) 
   if (s.options.raster) {
     s.raster.set_object(id, mesh.vertices_world, mesh.triangles, mesh.outward_closed);  // drops its stand-in
     s.stand_ins[id].clear();
-    s.stand_in_error_m[id].clear();
     s.commit_raster();
   }
   // The shadow map: re-cast over the old and new object (the scene is committed), or drop it when the
@@ -1146,14 +1146,14 @@ std::size_t EmbreeScene::triangle_count() const { return impl_->triangles; }
 
 std::size_t EmbreeScene::stand_in_count() const {
   std::size_t n = 0;
-  for (const auto& e : impl_->stand_in_error_m) n += e.size();
+  for (const auto& kept : impl_->stand_ins) n += kept.size();
   return n;
 }
 
 double EmbreeScene::stand_in_max_error_m() const {
   double worst = 0.0;
-  for (const auto& e : impl_->stand_in_error_m) {
-    for (double x : e) worst = std::max(worst, x);
+  for (const auto& kept : impl_->stand_ins) {
+    for (const Impl::KeptStandIn& k : kept) worst = std::max(worst, k.error_m);
   }
   return worst;
 }

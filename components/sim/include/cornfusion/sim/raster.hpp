@@ -137,9 +137,8 @@ class TriangleRaster {
     std::vector<std::array<uint16_t, 3>> corners;  ///< chunk-local vertex indices per triangle
     std::vector<uint32_t> triangles;               ///< per key: its triangle index (into the object's or the stand-in's)
   };
-  /// triangles[subset] (all if subset is empty) in chunks of nearby triangles; Chunked::triangles keeps their
-  /// indices into `triangles`.
-  static Chunked chunked(const std::vector<Eigen::Vector3f>& vertices, const std::vector<std::array<uint32_t, 3>>& triangles,
+  /// The triangles all[subset[k]] in chunks of nearby triangles; Chunked::triangles keeps their indices into `all`.
+  static Chunked chunked(const std::vector<Eigen::Vector3f>& vertices, const std::vector<std::array<uint32_t, 3>>& all,
                          const std::vector<uint32_t>& subset, bool closed);
   /// One object: its triangles in groups, each with its stand-in (or none).
   struct Object {
